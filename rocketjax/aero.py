@@ -1,0 +1,202 @@
+"""Aerodynamic coefficient tables and the paper's Eq. (1).
+
+Conventions (body axes, x_b toward the nose). The air-relative velocity at the table's reference
+point is v = (u, v_y, v_z), V = |v|, crossflow v_perp = (0, v_y, v_z), total angle of attack
+alpha = atan2(|v_perp|, u), e_perp = v_perp / |v_perp|, dynamic pressure q = rho V^2 / 2, Mach
+M = V / a, S and l the reference area and length, and omega* = omega l / (2 V). Then
+
+* axial force ``F_x = -q S C_x``, with
+  ``C_x = C_x0^f + C_x0^p + C_x0^b [motor off] + C_xi_alpha alpha^2 + sum_k C_xi_delta,k delta_k^2``
+  and Fleeman's friction ``C_x0^f = friction_factor (M / (q friction_length))^0.2`` (q in Pa);
+* normal force ``F_perp = -q S (C_z_alpha alpha e_perp + C_z_omega (l / 2V) (x_b x omega))``:
+  C_z_alpha > 0 opposes the crossflow (the usual C_N_alpha); C_z_omega is the usual C_Nq;
+* moment about the reference point
+  ``M = q S l (m_y_alpha alpha (e_perp x x_b) + m_y_omega omega*_perp
+  + (m_x_omega omega*_x + sum_k m_x_delta,k delta_k) x_b)``: m_y_alpha is C_m_alpha (nose-up
+  positive, < 0 stable), m_y_omega is C_mq (< 0 damps), m_x_omega is C_lp (< 0 damps), m_x_delta,k
+  the roll moment per radian of cant of fin set k.
+
+The dynamics evaluate the velocity at the reference point (CM velocity plus omega x r), so the
+tables' moments about ``reference_station`` are transferred exactly (for quasi-steady linear
+aerodynamics) to the current centre of mass by ``r x F``.
+Outside the table's Mach range each coefficient is held at its end value.
+"""
+
+import json
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+_FIELDS_1D = (
+    "c_x0_pressure",
+    "c_x0_base",
+    "c_xi_alpha",
+    "c_z_alpha",
+    "c_z_omega",
+    "m_y_alpha",
+    "m_y_omega",
+    "m_x_omega",
+)
+_FIELDS_PER_FIN_SET = ("c_xi_delta", "m_x_delta")
+_SCALARS = (
+    "friction_factor",
+    "friction_length",
+    "reference_area",
+    "reference_length",
+    "reference_station",
+)
+
+# Small floors that keep the formulas and their gradients finite at zero airspeed (launch).
+_TINY_SPEED = 1e-9  # m/s
+_TINY_PRESSURE = 1e-12  # Pa
+
+
+class AeroTable(eqx.Module):
+    """Mach-indexed coefficients of one flight configuration (see the module docstring)."""
+
+    mach: Float[Array, " n"]
+    c_x0_pressure: Float[Array, " n"]
+    c_x0_base: Float[Array, " n"]
+    c_xi_alpha: Float[Array, " n"]
+    c_xi_delta: Float[Array, "n f"]
+    c_z_alpha: Float[Array, " n"]
+    c_z_omega: Float[Array, " n"]
+    m_y_alpha: Float[Array, " n"]
+    m_y_omega: Float[Array, " n"]
+    m_x_omega: Float[Array, " n"]
+    m_x_delta: Float[Array, "n f"]
+    friction_factor: Float[Array, ""]
+    friction_length: Float[Array, ""]
+    reference_area: Float[Array, ""]
+    reference_length: Float[Array, ""]
+    reference_station: Float[Array, ""]
+
+    def __check_init__(self):
+        mach = np.asarray(self.mach) if not _is_traced(self.mach) else None
+        if mach is None:
+            return
+        n = mach.shape[0]
+        if mach.ndim != 1 or n < 2 or np.any(np.diff(mach) <= 0):
+            raise ValueError(
+                "AeroTable.mach must be a strictly increasing 1-D grid of >= 2 points"
+            )
+        for name in _FIELDS_1D:
+            if np.shape(getattr(self, name)) != (n,):
+                raise ValueError(
+                    f"AeroTable.{name} has shape {np.shape(getattr(self, name))}; "
+                    f"expected ({n},) like AeroTable.mach"
+                )
+        for name in _FIELDS_PER_FIN_SET:
+            shape = np.shape(getattr(self, name))
+            if len(shape) != 2 or shape[0] != n:
+                raise ValueError(f"AeroTable.{name} has shape {shape}; expected ({n}, n_fin_sets)")
+        for name in ("reference_area", "reference_length", "friction_length"):
+            if not float(getattr(self, name)) > 0:
+                raise ValueError(f"AeroTable.{name} = {float(getattr(self, name))}; must be > 0")
+
+    @property
+    def num_fin_sets(self) -> int:
+        return self.m_x_delta.shape[1]
+
+    def interpolate(self, mach):
+        """All Mach-dependent coefficients at ``mach`` (dict of arrays), linear, clamped."""
+        grid = self.mach
+        index = jnp.clip(jnp.searchsorted(grid, mach) - 1, 0, grid.shape[0] - 2)
+        weight = jnp.clip((mach - grid[index]) / (grid[index + 1] - grid[index]), 0.0, 1.0)
+        out = {}
+        for name in _FIELDS_1D + _FIELDS_PER_FIN_SET:
+            values = getattr(self, name)
+            out[name] = values[index] * (1.0 - weight) + values[index + 1] * weight
+        return out
+
+    def centre_of_pressure(self):
+        """Centre-of-pressure station (m) at each Mach point."""
+        return self.reference_station - self.m_y_alpha * self.reference_length / self.c_z_alpha
+
+
+def _is_traced(x):
+    import jax
+
+    return isinstance(x, jax.core.Tracer)
+
+
+def aero_loads(
+    table: AeroTable, velocity_body, omega_body, density, speed_of_sound, cant, motor_on
+):
+    """Aerodynamic force (N) and moment about the table's reference point (N m), body axes.
+
+    **Arguments:**
+    - ``velocity_body``: air-relative velocity of the reference point, body axes, m/s.
+    - ``omega_body``: body rates, rad/s.
+    - ``density`` (kg/m^3), ``speed_of_sound`` (m/s) at the flight altitude.
+    - ``cant``: cant of every fin set (rad), shape (n_fin_sets,).
+    - ``motor_on``: 1.0 while this configuration's motor burns (no base drag), else 0.0.
+
+    **Returns:** ``(force, moment, info)`` with ``info = {"alpha", "mach", "dynamic_pressure"}``.
+    """
+    u = velocity_body[0]
+    cross = velocity_body.at[0].set(0.0)
+    cross_speed = jnp.sqrt(velocity_body[1] ** 2 + velocity_body[2] ** 2 + _TINY_SPEED**2)
+    speed2 = u**2 + cross_speed**2
+    speed = jnp.sqrt(speed2)
+    alpha = jnp.arctan2(cross_speed, u)
+    alpha_per_cross_speed = alpha / cross_speed  # alpha e_perp = alpha_per_cross_speed * cross
+    mach = speed / speed_of_sound
+    c = table.interpolate(mach)
+    half_rho_s = 0.5 * density * table.reference_area
+    dynamic_pressure = 0.5 * density * speed2
+    length = table.reference_length
+
+    friction = (
+        table.friction_factor
+        * (dynamic_pressure + _TINY_PRESSURE) ** 0.8
+        * ((mach + _TINY_SPEED) / table.friction_length) ** 0.2
+    )
+    c_x_rest = (
+        c["c_x0_pressure"]
+        + c["c_x0_base"] * (1.0 - motor_on)
+        + c["c_xi_alpha"] * alpha**2
+        + jnp.sum(c["c_xi_delta"] * cant**2)
+    )
+    axial = -(table.reference_area * friction + dynamic_pressure * table.reference_area * c_x_rest)
+
+    x_axis = jnp.array([1.0, 0.0, 0.0])
+    omega_cross = jnp.cross(x_axis, omega_body)
+    # q S l (l / 2V) = rho V S l^2 / 4: the rate terms carry V, not 1/V (finite at launch).
+    rate_scale = half_rho_s * speed * length / 2.0
+    normal = -(
+        half_rho_s * speed2 * c["c_z_alpha"] * alpha_per_cross_speed * cross
+        + rate_scale * c["c_z_omega"] * omega_cross
+    )
+    force = normal + axial * x_axis
+
+    pitch_axis = jnp.cross(cross, x_axis)  # |.| = |v_perp|; (0, v_z, -v_y)
+    omega_perp = omega_body.at[0].set(0.0)
+    roll = (
+        half_rho_s * speed2 * length * jnp.sum(c["m_x_delta"] * cant)
+        + rate_scale * length * c["m_x_omega"] * omega_body[0]
+    )
+    moment = (
+        half_rho_s * speed2 * length * c["m_y_alpha"] * alpha_per_cross_speed * pitch_axis
+        + rate_scale * length * c["m_y_omega"] * omega_perp
+        + roll * x_axis
+    )
+    info = {"alpha": alpha, "mach": mach, "dynamic_pressure": dynamic_pressure}
+    return force, moment, info
+
+
+def load_aero_table(path) -> AeroTable:
+    """Load an ``.npz`` table written by ``rocketjax_panel.save_table``."""
+    data = np.load(path, allow_pickle=False)
+    kwargs = {
+        name: jnp.asarray(data[name])
+        for name in ("mach",) + _FIELDS_1D + _FIELDS_PER_FIN_SET + _SCALARS
+    }
+    return AeroTable(**kwargs)
+
+
+def table_provenance(path) -> dict:
+    data = np.load(path, allow_pickle=False)
+    return json.loads(str(data["provenance"])) if "provenance" in data else {}

@@ -1,0 +1,222 @@
+"""The 6-DOF variable-mass right-hand side: the paper's Eqs. (16) and (19).
+
+**State** (one array of 13, ground frame G: x_G downrange, y_G right, z_G down; origin at the
+launch point): ``[r_P (3), v_P (3), q (4), omega_b (3)]`` where P is the nose tip (a body-fixed
+point shared by every flight configuration, so staging needs no change of state), ``q`` the unit
+quaternion body -> ground (see ``quaternion``) and ``omega_b`` the body rates (rad/s).
+
+**Equations.** With O the centre of the burning grain (fixed in the body, the paper's reference
+point), c the current centre of mass, e the nozzle exit, m the current mass, I the current inertia
+about c, ṁ < 0 while burning, Eqs. (16) and (19) read
+
+    F + F_T + Δm r̈_O + 2 ṁ ω × r_Oe = m0 r̈_c0                               (16)
+    M_O + M_T + ΔI ω̇ + ω × (ΔI ω) = −m0 r̈_O × r_Oc0 + I0_O ω̇ + ω × (I0_O ω)  (19)
+
+(thrust F_T = ṁ u constant, so m̈ = 0; m r_Oc = m0 r_Oc0; I_O = I0_O − ΔI). Substituting
+r̈_c0 = r̈_O + ω̇ × r_Oc0 + ω × (ω × r_Oc0) and the parallel-axis theorem I_O = I + m(|r_Oc|² 1 −
+r_Oc r_Ocᵀ), they are exactly equivalent to the rigid-body form about the current centre of mass
+
+    m a_c = F + F_T + F_jet,                 F_jet = 2 ṁ ω × r_Oe
+    I ω̇ + ω × (I ω) = M_c − r_Oc × F_jet,
+
+where a_c is the acceleration of the body point momentarily at c and M_c the moment of the
+external forces and thrust about c. This form is what is integrated; ``tests/test_dynamics.py``
+checks that its accelerations satisfy (16) and (19) literally. The jet term F_jet is the paper's
+jet damping: about c it gives the moment −2 ṁ r_Oc × (ω × r_Oe), a damping of the transverse rates
+when the grain centre O lies between c and the nozzle exit. Like the paper we drop the Coriolis
+terms of the gas moving inside the motor (its Eq. 17 sums), so there is no other jet-damping
+moment; there is no separate İω term either (Thomson's form has none).
+
+**Forces.** Gravity m g(h) along +z_G at c (inverse square, current mass); thrust |F_T| d(φ, θ)
+at e; aerodynamics from ``aero.aero_loads`` at the table's reference point, with the velocity of
+that point (v_P + ω × r_P,ref) — no wind; base drag only when this configuration's motor is off;
+an optional ``ExternalLoad``. Attitude kinematics: ``quaternion.kinematics``.
+"""
+
+import jax.numpy as jnp
+
+from . import quaternion
+from .aero import aero_loads
+from .atmosphere import standard_atmosphere
+from .gravity import gravity_acceleration
+from .mass import MassProperties
+from .mission import Mission, PhaseSpec
+
+X_AXIS = jnp.array([1.0, 0.0, 0.0])
+
+
+def axis_point(station):
+    """Body coordinates (m) of the axis point at ``station`` relative to the nose tip."""
+    return jnp.stack([-station, jnp.zeros_like(station), jnp.zeros_like(station)])
+
+
+def solve3(matrix, vector):
+    """Solve a 3x3 system by the adjugate (elementwise ops only: cheap under vmap)."""
+    a = matrix
+    cof = jnp.stack(
+        [
+            jnp.cross(a[1], a[2]),
+            jnp.cross(a[2], a[0]),
+            jnp.cross(a[0], a[1]),
+        ]
+    )  # rows of the cofactor matrix; inverse = cof.T / det
+    det = jnp.dot(a[0], cof[0])
+    return cof.T @ vector / det
+
+
+def phase_mass_properties(mission: Mission, phase: PhaseSpec, t):
+    """Mass properties of the phase's configuration at time ``t`` (s), and ṁ (kg/s, <= 0)."""
+    rocket = mission.rocket
+    k = phase.configuration
+    propellant = []
+    for j, stage in enumerate(rocket.stages):
+        full = stage.motor.propellant_mass
+        if j != k:
+            propellant.append(full)
+        elif phase.motor_state == "burning":
+            propellant.append(stage.motor.propellant_mass_at(t - phase.ignition_time))
+        elif phase.motor_state == "empty":
+            propellant.append(jnp.zeros_like(full))
+        else:
+            propellant.append(full)
+    mass_properties = rocket.mass_properties(k, propellant)
+    if phase.motor_state == "burning":
+        mass_rate = -rocket.stages[k].motor.mass_flow_rate
+    else:
+        mass_rate = jnp.zeros_like(mass_properties.mass)
+    return mass_properties, mass_rate
+
+
+def loads(t, y, mission: Mission, phase: PhaseSpec):
+    """Body-axis force (N) and moment about the current centre of mass (N m), and diagnostics.
+
+    Returns ``(mass_properties, force_body, moment_body, gravity_G, info)``.
+    """
+    rocket = mission.rocket
+    k = phase.configuration
+    position_nose, velocity_nose, q, omega = y[0:3], y[3:6], y[6:10], y[10:13]
+    rotation = quaternion.to_matrix(q)
+    mass_properties, mass_rate = phase_mass_properties(mission, phase, t)
+    centre = mass_properties.centre_of_mass
+    position_centre = position_nose + rotation @ axis_point(centre)
+    altitude = -position_centre[2]
+    atmosphere = standard_atmosphere(altitude)
+    velocity_nose_body = rotation.T @ velocity_nose
+
+    force = jnp.zeros(3)
+    moment = jnp.zeros(3)
+    info = {}
+    if mission.aero is not None:
+        table = mission.aero[k]
+        reference = axis_point(table.reference_station)
+        velocity_reference = velocity_nose_body + jnp.cross(omega, reference)
+        motor_on = 1.0 if phase.motor_state == "burning" else 0.0
+        aero_force, aero_moment, info = aero_loads(
+            table,
+            velocity_reference,
+            omega,
+            atmosphere.density,
+            atmosphere.speed_of_sound,
+            rocket.cant_angles(),
+            motor_on,
+        )
+        arm = reference - axis_point(centre)
+        force = force + aero_force
+        moment = moment + aero_moment + jnp.cross(arm, aero_force)
+    if phase.motor_state == "burning":
+        motor = rocket.stages[k].motor
+        thrust = motor.thrust * motor.thrust_direction()
+        exit_point = axis_point(motor.nozzle_exit_station)
+        grain_point = axis_point(motor.grain_station)
+        jet = 2.0 * mass_rate * jnp.cross(omega, exit_point - grain_point)
+        grain_to_centre = axis_point(centre) - grain_point
+        force = force + thrust + jet
+        moment = (
+            moment
+            + jnp.cross(exit_point - axis_point(centre), thrust)
+            - jnp.cross(grain_to_centre, jet)
+        )
+    if mission.external_load is not None:
+        load = mission.external_load
+        force = force + load.force_body
+        moment = moment + jnp.cross(axis_point(load.station) - axis_point(centre), load.force_body)
+    g = gravity_acceleration(altitude)
+    gravity = jnp.stack([jnp.zeros_like(g), jnp.zeros_like(g), g])
+    info = dict(
+        info,
+        altitude=altitude,
+        position_centre=position_centre,
+        rotation=rotation,
+        mass_rate=mass_rate,
+        atmosphere=atmosphere,
+    )
+    return mass_properties, force, moment, gravity, info
+
+
+def rigid_body_accelerations(mass_properties: MassProperties, force_body, moment_body, omega):
+    """(a_c in body axes, ω̇): acceleration of the body point at the centre of mass, m/s^2,
+    from non-gravitational forces, and the angular acceleration, rad/s^2."""
+    inertia = mass_properties.inertia
+    angular_acceleration = solve3(inertia, moment_body - jnp.cross(omega, inertia @ omega))
+    return force_body / mass_properties.mass, angular_acceleration
+
+
+def vector_field(t, y, args):
+    """dy/dt for diffrax; ``args = (mission, phase)``."""
+    mission, phase = args
+    omega = y[10:13]
+    mass_properties, force, moment, gravity, info = loads(t, y, mission, phase)
+    rotation = info["rotation"]
+    accel_centre_body, omega_dot = rigid_body_accelerations(mass_properties, force, moment, omega)
+    nose_from_centre = -axis_point(mass_properties.centre_of_mass)
+    accel_nose_body = (
+        accel_centre_body
+        + jnp.cross(omega_dot, nose_from_centre)
+        + jnp.cross(omega, jnp.cross(omega, nose_from_centre))
+    )
+    accel_nose = rotation @ accel_nose_body + gravity
+    q_dot = quaternion.kinematics(y[6:10], omega)
+    return jnp.concatenate([y[3:6], accel_nose, q_dot, omega_dot])
+
+
+def outputs(t, y, mission: Mission, phase: PhaseSpec):
+    """Derived quantities at one state (dict of arrays); see ``flight.Flight``."""
+    mass_properties, _, _, _, info = loads(t, y, mission, phase)
+    rotation = info["rotation"]
+    omega = y[10:13]
+    centre_from_nose = axis_point(mass_properties.centre_of_mass)
+    velocity_centre = y[3:6] + rotation @ jnp.cross(omega, centre_from_nose)
+    speed = jnp.linalg.norm(velocity_centre)
+    atmosphere = info["atmosphere"]
+    velocity_body = rotation.T @ velocity_centre
+    if "alpha" in info:
+        alpha, mach, dynamic_pressure = info["alpha"], info["mach"], info["dynamic_pressure"]
+    else:
+        cross_speed = jnp.sqrt(velocity_body[1] ** 2 + velocity_body[2] ** 2)
+        alpha = jnp.arctan2(cross_speed, velocity_body[0])
+        mach = speed / atmosphere.speed_of_sound
+        dynamic_pressure = 0.5 * atmosphere.density * speed**2
+    return {
+        "position_G": info["position_centre"],
+        "velocity_G": velocity_centre,
+        "quaternion": quaternion.normalize(y[6:10]),
+        "omega_b": omega,
+        "mass": mass_properties.mass,
+        "centre_of_mass": mass_properties.centre_of_mass,
+        "altitude": info["altitude"],
+        "speed": speed,
+        "alpha": alpha,
+        "mach": mach,
+        "dynamic_pressure": dynamic_pressure,
+    }
+
+
+def initial_state(mission: Mission):
+    """State at t = 0: at rest, centre of mass at the origin, attitude from ``mission.launch``."""
+    launch = mission.launch
+    q0 = quaternion.from_euler(launch.azimuth, launch.elevation, launch.roll)
+    phase = mission.phases()[0]
+    mass_properties, _ = phase_mass_properties(mission, phase, phase.t0)
+    rotation = quaternion.to_matrix(q0)
+    position_nose = -rotation @ axis_point(mass_properties.centre_of_mass)
+    return jnp.concatenate([position_nose, jnp.zeros(3), q0, jnp.zeros(3)])

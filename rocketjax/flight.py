@@ -1,0 +1,209 @@
+"""Phase-wise integration of a mission with diffrax, and the ``Flight`` result.
+
+Each phase of ``Mission.phases()`` (burn, coast attached, separation and configuration switch,
+coast, next burn, ..., coast to release) is one ``diffrax.diffeqsolve`` between fixed event times,
+so no discontinuity falls inside a step. Solves run with ``throw=False``: a phase that fails
+(for example by reaching ``max_steps``) is reported in ``Flight.phase_success`` /
+``Flight.phase_result`` (and ``Flight.check()`` raises from Python), and the later phases are
+masked to NaN, so a failure is never silent.
+"""
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import optimistix as optx
+from jaxtyping import Array, Bool, Float, Int
+
+from . import quaternion
+from .dynamics import initial_state, outputs, vector_field
+from .mission import Mission
+
+SOLVERS = ("tsit5", "dopri5", "dopri8", "kvaerno5")
+
+
+class SolverOptions(eqx.Module):
+    """Integrator choice. ``solver``: "tsit5" (explicit 5(4), the default), "dopri5", "dopri8",
+    or "kvaerno5" (stiff ESDIRK, like the paper's GSTIFF; uses an optimistix Newton root finder,
+    because diffrax 0.7's default VeryChord fails on this problem). Adaptive PID step control with
+    ``rtol``/``atol`` unless ``fixed_step`` (s) is given. ``max_steps`` is per phase."""
+
+    solver: str = eqx.field(static=True, default="tsit5")
+    rtol: float = eqx.field(static=True, default=1e-8)
+    atol: float = eqx.field(static=True, default=1e-8)
+    max_steps: int = eqx.field(static=True, default=100_000)
+    fixed_step: float | None = eqx.field(static=True, default=None)
+
+    def __check_init__(self):
+        if self.solver not in SOLVERS:
+            raise ValueError(f"SolverOptions.solver = {self.solver!r}; allowed: {SOLVERS}")
+        for name in ("rtol", "atol"):
+            value = getattr(self, name)
+            if not 0 < value < 1:
+                raise ValueError(f"SolverOptions.{name} = {value}; allowed range (0, 1)")
+        if self.max_steps < 1:
+            raise ValueError(f"SolverOptions.max_steps = {self.max_steps}; must be >= 1")
+        if self.fixed_step is not None and not self.fixed_step > 0:
+            raise ValueError(f"SolverOptions.fixed_step = {self.fixed_step} s; must be > 0")
+
+    def make_solver(self):
+        if self.solver == "tsit5":
+            return diffrax.Tsit5()
+        if self.solver == "dopri5":
+            return diffrax.Dopri5()
+        if self.solver == "dopri8":
+            return diffrax.Dopri8()
+        newton = optx.Newton(rtol=1e-2 * self.rtol, atol=1e-2 * self.atol)
+        return diffrax.Kvaerno5(root_finder=newton)
+
+    def make_controller(self):
+        if self.fixed_step is not None:
+            return diffrax.ConstantStepSize()
+        return diffrax.PIDController(rtol=self.rtol, atol=self.atol)
+
+
+class Flight(eqx.Module):
+    """Time histories at the requested times ``ts`` and the solver status of every phase.
+
+    Frames: G is the ground frame (x_G downrange, y_G right, z_G down, origin at the launch point),
+    b the body frame (x_b toward the nose). ``position_G`` is the current centre of mass;
+    ``velocity_G`` the velocity of the body point at the centre of mass (it differs from
+    d position_G/dt by the drift of the centre of mass inside the burning rocket, < 0.2 m/s).
+    """
+
+    ts: Float[Array, " n"]
+    state: Float[Array, "n 13"]
+    position_G: Float[Array, "n 3"]
+    velocity_G: Float[Array, "n 3"]
+    quaternion: Float[Array, "n 4"]
+    omega_b: Float[Array, "n 3"]
+    mass: Float[Array, " n"]
+    centre_of_mass: Float[Array, " n"]
+    altitude: Float[Array, " n"]
+    speed: Float[Array, " n"]
+    alpha: Float[Array, " n"]
+    mach: Float[Array, " n"]
+    dynamic_pressure: Float[Array, " n"]
+    phase_names: tuple = eqx.field(static=True)
+    phase_t0: Float[Array, " p"]
+    phase_t1: Float[Array, " p"]
+    phase_result: Int[Array, " p"]
+    phase_success: Bool[Array, " p"]
+    phase_steps: Int[Array, " p"]
+    phase_end_state: Float[Array, "p 13"]
+
+    @property
+    def succeeded(self):
+        """True where every phase succeeded (shape = batch shape)."""
+        return jnp.all(self.phase_success, axis=-1)
+
+    @property
+    def euler_angles(self):
+        """(yaw, pitch, roll) 3-2-1 Euler angles, rad (outputs only: singular at pitch ±90°)."""
+        return quaternion.to_euler(self.quaternion)
+
+    @property
+    def num_steps(self):
+        return jnp.sum(self.phase_steps, axis=-1)
+
+    def check(self):
+        """Raise ``RuntimeError`` naming the failed phases and why (call outside jit)."""
+        n_phases = len(self.phase_names)
+        success = np.asarray(self.phase_success).reshape(-1, n_phases)
+        if success.all():
+            return self
+        codes = np.asarray(self.phase_result).reshape(-1, n_phases)
+        members, phases = np.nonzero(~success)
+        reasons = sorted(
+            {
+                f"{self.phase_names[p]}: {_result_message(codes[m, p])}"
+                for m, p in zip(members, phases, strict=True)
+            }
+        )
+        raise RuntimeError(
+            f"integration failed for {len(set(members.tolist()))} of {success.shape[0]} "
+            "trajectories; " + "; ".join(reasons)
+        )
+
+
+def _result_message(code: int) -> str:
+    if code < 0:
+        return "not integrated because an earlier phase failed"
+    names = list(diffrax.RESULTS._name_to_item)
+    name = names[code] if 0 <= code < len(names) else f"code {code}"
+    return name.replace("_", " ")
+
+
+def simulate(mission: Mission, ts, options: SolverOptions = SolverOptions()) -> Flight:
+    """Fly ``mission`` and sample the flight at times ``ts`` (s, non-decreasing, within
+    [0, release_time]). Pure and traceable: wrap in ``jax.jit``, ``jax.vmap``, ``jax.grad``."""
+    ts = jnp.asarray(ts, dtype=float)
+    phases = mission.phases()
+    solver = options.make_solver()
+    controller = options.make_controller()
+    y = initial_state(mission)
+    ok = jnp.asarray(True)
+    per_phase = []
+    results, successes, steps, ends = [], [], [], []
+    for phase in phases:
+        # After a failure the remaining phases are not integrated (t1 = t0): under vmap a
+        # failed member then costs nothing more and stays NaN.
+        t1 = jnp.where(ok, phase.t1, phase.t0)
+        saveat = diffrax.SaveAt(ts=jnp.clip(ts, phase.t0, t1), t1=True)
+        solution = diffrax.diffeqsolve(
+            diffrax.ODETerm(vector_field),
+            solver,
+            phase.t0,
+            t1,
+            options.fixed_step,
+            y,
+            args=(mission, phase),
+            saveat=saveat,
+            stepsize_controller=controller,
+            max_steps=options.max_steps,
+            throw=False,
+        )
+        success = ok & (solution.result == diffrax.RESULTS.successful)
+        results.append(jnp.where(ok, solution.result._value, -1))
+        ok = success
+        ys = jnp.where(ok, solution.ys, jnp.nan)
+        per_phase.append(ys[:-1])
+        y = ys[-1]
+        successes.append(success)
+        steps.append(solution.stats["num_steps"])
+        ends.append(y)
+    starts = jnp.stack([p.t0 for p in phases])
+    # Each time belongs to the last phase that has started by then (so a state exactly at a
+    # separation is reported in the new configuration).
+    which = jnp.clip(jnp.sum(ts[:, None] >= starts[None, :], axis=1) - 1, 0, len(phases) - 1)
+    state = jnp.zeros((ts.shape[0], 13))
+    derived = None
+    for index, (phase, ys) in enumerate(zip(phases, per_phase, strict=True)):
+        phase_outputs = jax.vmap(lambda t, y, phase=phase: outputs(t, y, mission, phase))(
+            jnp.clip(ts, phase.t0, phase.t1), ys
+        )
+        mask = which == index
+        state = jnp.where(mask[:, None], ys, state)
+        if derived is None:
+            derived = phase_outputs
+        else:
+            derived = jax.tree.map(
+                lambda new, old, mask=mask: jnp.where(
+                    mask.reshape(mask.shape + (1,) * (new.ndim - 1)), new, old
+                ),
+                phase_outputs,
+                derived,
+            )
+    return Flight(
+        ts=ts,
+        state=state,
+        phase_names=tuple(p.name for p in phases),
+        phase_t0=starts,
+        phase_t1=jnp.stack([p.t1 for p in phases]),
+        phase_result=jnp.stack(results),
+        phase_success=jnp.stack(successes),
+        phase_steps=jnp.stack(steps),
+        phase_end_state=jnp.stack(ends),
+        **derived,
+    )

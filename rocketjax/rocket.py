@@ -1,0 +1,224 @@
+"""Stages and the multi-stage rocket.
+
+``Rocket.stages`` is ordered from the bottom: ``stages[0]`` is the first-stage booster, the last
+is the top stage carrying the nose. Flight configuration ``k`` is the stack of stages ``k, k+1,
+...`` (configuration 0 is the full stack; for two stages configuration 1 is the second stage
+alone). The top stage's sections start at the nose tip (station 0) and each lower stage's sections
+continue aft. Every station (structure centre of mass, grain, nozzle exit, fins) is measured from
+the vehicle's nose tip, which is the same point in every configuration.
+"""
+
+import equinox as eqx
+import jax.numpy as jnp
+import numpy as np
+from jaxtyping import Array, Float
+
+from ._validate import _concrete, check_nonnegative, check_positive
+from .geometry import Cylinder, FinSet, NoseCone, Transition, section_stations
+from .mass import MassProperties, axisymmetric_inertia, combine
+from .motor import SolidMotor
+
+
+def _inertia_tensor(value):
+    value = jnp.asarray(value)
+    if value.shape == (2,):
+        return jnp.diag(jnp.stack([value[0], value[1], value[1]]))
+    if value.shape == (3,):
+        return jnp.diag(value)
+    return value
+
+
+class Stage(eqx.Module):
+    """One stage: its body sections, fin sets, dry structure and solid motor.
+
+    **Arguments:**
+    - ``mass``: stage mass at ignition, propellant included, kg.
+    - ``structure_centre_of_mass``: station of the dry structure's centre of mass, m.
+    - ``structure_inertia``: dry-structure inertia about its own centre of mass, body axes,
+      kg m^2; a 3x3 tensor, or (I_xx, I_yy, I_zz), or (I_xx, I_yy) for axisymmetric.
+    - ``motor``: the stage's ``SolidMotor``.
+    - ``sections``: body sections of this stage, fore to aft (the top stage starts with a nose).
+    - ``fin_sets``: this stage's fin sets.
+    """
+
+    mass: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    structure_centre_of_mass: Float[Array, ""] = eqx.field(converter=jnp.asarray)
+    structure_inertia: Float[Array, "3 3"] = eqx.field(converter=_inertia_tensor)
+    motor: SolidMotor
+    sections: tuple = ()
+    fin_sets: tuple = ()
+    name: str = eqx.field(static=True, default="stage")
+
+    def __check_init__(self):
+        owner = f"Stage[{self.name}]"
+        check_positive(owner, "mass", self.mass, "kg")
+        mass, propellant = _concrete(self.mass), _concrete(self.motor.propellant_mass)
+        if mass is not None and propellant is not None and propellant >= mass:
+            raise ValueError(
+                f"{owner}.motor.propellant_mass = {float(propellant)} kg must be less than "
+                f"{owner}.mass = {float(mass)} kg (allowed range (0, {float(mass)}) kg)"
+            )
+        check_nonnegative(owner, "structure_centre_of_mass", self.structure_centre_of_mass, "m")
+        inertia = _concrete(self.structure_inertia)
+        if inertia is not None:
+            if inertia.shape != (3, 3):
+                raise ValueError(
+                    f"{owner}.structure_inertia has shape {inertia.shape}; allowed: (2,), (3,) "
+                    "or (3, 3)"
+                )
+            eigen = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
+            if not np.allclose(inertia, inertia.T) or eigen.min() <= 0:
+                raise ValueError(
+                    f"{owner}.structure_inertia = {inertia.tolist()} kg m^2 must be symmetric "
+                    "positive definite"
+                )
+            if eigen.max() > eigen.sum() - eigen.max() + 1e-12 * eigen.max():
+                raise ValueError(
+                    f"{owner}.structure_inertia principal moments {eigen.tolist()} kg m^2 violate "
+                    "the triangle inequality (no physical body has them)"
+                )
+        for i, section in enumerate(self.sections):
+            if not isinstance(section, (NoseCone, Cylinder, Transition)):
+                raise ValueError(f"{owner}.sections[{i}] = {section!r} is not a body section")
+        for i, fin_set in enumerate(self.fin_sets):
+            if not isinstance(fin_set, FinSet):
+                raise ValueError(f"{owner}.fin_sets[{i}] = {fin_set!r} is not a FinSet")
+
+    @property
+    def structure_mass(self):
+        """Dry mass (stage mass less propellant), kg."""
+        return self.mass - self.motor.propellant_mass
+
+    @property
+    def length(self):
+        return sum(s.length for s in self.sections)
+
+    def structure_mass_properties(self) -> MassProperties:
+        return MassProperties(
+            self.structure_mass, self.structure_centre_of_mass, self.structure_inertia
+        )
+
+    def propellant_mass_properties(self, propellant_mass) -> MassProperties:
+        axial, transverse = self.motor.grain_inertia(propellant_mass)
+        return MassProperties(
+            propellant_mass, self.motor.grain_station, axisymmetric_inertia(axial, transverse)
+        )
+
+
+class Rocket(eqx.Module):
+    """A multi-stage rocket; ``stages[0]`` is the first (bottom) stage."""
+
+    stages: tuple
+
+    def __check_init__(self):
+        if len(self.stages) < 1:
+            raise ValueError("Rocket.stages is empty; allowed: one or more Stage")
+        for i, stage in enumerate(self.stages):
+            if not isinstance(stage, Stage):
+                raise ValueError(f"Rocket.stages[{i}] = {stage!r} is not a Stage")
+        top = self.stages[-1]
+        if top.sections and not isinstance(top.sections[0], NoseCone):
+            raise ValueError(
+                f"Rocket.stages[-1].sections[0] is a {type(top.sections[0]).__name__}; the top "
+                "stage must start with a NoseCone"
+            )
+        sections = self.body_sections(0)
+        for i in range(1, len(sections)):
+            fore = _concrete(sections[i].fore_diameter)
+            aft = _concrete(sections[i - 1].aft_diameter)
+            if fore is not None and aft is not None and abs(fore - aft) > 1e-9:
+                raise ValueError(
+                    f"body section {i} ({type(sections[i]).__name__}) fore diameter {float(fore)} "
+                    f"m does not match the aft diameter {float(aft)} m of the section ahead of it"
+                )
+        for k, stage in enumerate(self.stages):
+            if not stage.sections:
+                continue
+            fore, aft = (_concrete(v) for v in self.stage_extent(k))
+            if fore is None or aft is None:
+                continue
+            owner = f"Rocket.stages[{k}]"
+            checks = [
+                ("structure_centre_of_mass", stage.structure_centre_of_mass),
+                ("motor.grain_station", stage.motor.grain_station),
+                ("motor.nozzle_exit_station", stage.motor.nozzle_exit_station),
+            ] + [
+                (f"fin_sets[{j}].leading_edge_station", f.leading_edge_station)
+                for j, f in enumerate(stage.fin_sets)
+            ]
+            for field, value in checks:
+                v = _concrete(value)
+                if v is not None and not (fore - 1e-9 <= v <= aft + 1e-9):
+                    raise ValueError(
+                        f"{owner}.{field} = {float(v)} m lies outside the stage, allowed range "
+                        f"[{float(fore)}, {float(aft)}] m"
+                    )
+
+    @property
+    def num_stages(self) -> int:
+        return len(self.stages)
+
+    @property
+    def fin_sets(self) -> tuple:
+        """All fin sets, stage 1 first; their order indexes the aero tables' per-set columns."""
+        return tuple(f for stage in self.stages for f in stage.fin_sets)
+
+    def fin_set_stage(self) -> tuple:
+        """Stage index of each entry of ``fin_sets``."""
+        return tuple(k for k, stage in enumerate(self.stages) for _ in stage.fin_sets)
+
+    def cant_angles(self):
+        """Cant of every fin set (rad), shape (n_fin_sets,)."""
+        if not self.fin_sets:
+            return jnp.zeros((0,))
+        return jnp.stack([f.cant for f in self.fin_sets])
+
+    def body_sections(self, configuration: int) -> tuple:
+        """Body sections of configuration ``configuration``, nose first."""
+        return tuple(s for stage in reversed(self.stages[configuration:]) for s in stage.sections)
+
+    def stage_extent(self, k: int):
+        """(fore, aft) stations of stage ``k``'s sections, m."""
+        fore = sum((s.length for stage in self.stages[k + 1 :] for s in stage.sections), 0.0)
+        return jnp.asarray(fore), jnp.asarray(fore + self.stages[k].length)
+
+    def length(self, configuration: int = 0):
+        """Length of configuration ``configuration`` from the nose tip to its base, m."""
+        _, end = section_stations(self.body_sections(configuration))
+        return end
+
+    def base_diameter(self, configuration: int = 0):
+        return self.body_sections(configuration)[-1].aft_diameter
+
+    def mass_properties(self, configuration: int, propellant_masses) -> MassProperties:
+        """Mass properties of configuration ``configuration`` with the given remaining
+        propellant per stage (kg, shape (num_stages,); entries below ``configuration`` ignored)."""
+        parts = []
+        for k in range(configuration, self.num_stages):
+            stage = self.stages[k]
+            parts.append(stage.structure_mass_properties())
+            parts.append(stage.propellant_mass_properties(propellant_masses[k]))
+        return combine(parts)
+
+    def with_cant(self, cant_angles):
+        """A copy with the fin-set cants replaced (rad, shape (n_fin_sets,))."""
+        rocket = self
+        index = 0
+        for k, stage in enumerate(self.stages):
+            for j in range(len(stage.fin_sets)):
+                rocket = eqx.tree_at(
+                    lambda r, k=k, j=j: r.stages[k].fin_sets[j].cant, rocket, cant_angles[index]
+                )
+                index += 1
+        return rocket
+
+    def with_misalignment(self, stage: int, angle, azimuth):
+        """A copy with stage ``stage``'s thrust misalignment (phi, theta) replaced (rad)."""
+        return eqx.tree_at(
+            lambda r: (
+                r.stages[stage].motor.thrust_misalignment,
+                r.stages[stage].motor.thrust_misalignment_azimuth,
+            ),
+            self,
+            (jnp.asarray(angle), jnp.asarray(azimuth)),
+        )
