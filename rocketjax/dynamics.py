@@ -212,11 +212,14 @@ def outputs(t, y, mission: Mission, phase: PhaseSpec):
 
 
 def initial_state(mission: Mission):
-    """State at t = 0: at rest, centre of mass at the origin, attitude from ``mission.launch``."""
+    """State at t = 0: at rest, centre of mass at the origin, attitude and body rates from
+    ``mission.launch``."""
     launch = mission.launch
     q0 = quaternion.from_euler(launch.azimuth, launch.elevation, launch.roll)
     phase = mission.phases()[0]
     mass_properties, _ = phase_mass_properties(mission, phase, phase.t0)
     rotation = quaternion.to_matrix(q0)
     position_nose = -rotation @ axis_point(mass_properties.centre_of_mass)
-    return jnp.concatenate([position_nose, jnp.zeros(3), q0, jnp.zeros(3)])
+    omega = launch.initial_body_rates
+    velocity_nose = rotation @ jnp.cross(omega, -axis_point(mass_properties.centre_of_mass))
+    return jnp.concatenate([position_nose, velocity_nose, q0, omega])

@@ -26,11 +26,15 @@ def _as_1d(value):
 class Launch(eqx.Module):
     """Launch attitude: ``elevation`` above the horizon toward ``azimuth`` (rad, measured from
     +x_G toward +y_G), and the initial ``roll`` (rad). The rocket starts at rest with its centre
-    of mass at the ground-frame origin; no launch rail."""
+    of mass at the ground-frame origin, body rates ``initial_body_rates`` (rad/s, default 0);
+    no launch rail."""
 
     elevation: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=math.radians(85.0))
     azimuth: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0)
     roll: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0)
+    initial_body_rates: Float[Array, "3"] = eqx.field(
+        converter=lambda v: jnp.asarray(v, dtype=float), default=(0.0, 0.0, 0.0)
+    )
 
     def __check_init__(self):
         check_range(
@@ -38,6 +42,12 @@ class Launch(eqx.Module):
         )
         check_range("Launch", "azimuth", self.azimuth, unit="rad")
         check_range("Launch", "roll", self.roll, unit="rad")
+        if np.shape(self.initial_body_rates) != (3,):
+            raise ValueError(
+                f"Launch.initial_body_rates has shape {np.shape(self.initial_body_rates)}; "
+                "expected (3,)"
+            )
+        check_range("Launch", "initial_body_rates", self.initial_body_rates, unit="rad/s")
 
 
 class Timeline(eqx.Module):

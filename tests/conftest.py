@@ -1,0 +1,41 @@
+"""Shared fixtures. Importing rocketjax enables float64."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rocketjax  # noqa: F401  (enables x64)
+from rocketjax.aero import AeroTable
+
+jax.config.update("jax_enable_x64", True)
+
+
+def synthetic_table(n_fin_sets=2, reference_station=2.5, scale=1.0, base=0.2):
+    """A smooth made-up table (Mach 0.1-5) with physically signed coefficients, for tests that
+    exercise the aerodynamic path without the panel method."""
+    mach = np.linspace(0.1, 5.0, 50)
+    ones = np.ones_like(mach)
+    return AeroTable(
+        mach=jnp.asarray(mach),
+        c_x0_pressure=jnp.asarray(0.1 + 0.2 * np.exp(-((mach - 1.1) ** 2) / 0.1)),
+        c_x0_base=jnp.asarray(base * ones),
+        c_xi_alpha=jnp.asarray(5.0 * ones),
+        c_xi_delta=jnp.asarray(np.tile([0.5, 0.2], (mach.size, 1))[:, :n_fin_sets]),
+        c_z_alpha=jnp.asarray(30.0 * scale * ones),
+        c_z_omega=jnp.asarray(200.0 * scale * ones),
+        m_y_alpha=jnp.asarray(-30.0 * scale * 0.5 / 0.06 * ones),
+        m_y_omega=jnp.asarray(-3000.0 * scale * ones),
+        m_x_omega=jnp.asarray(-40.0 * ones),
+        m_x_delta=jnp.asarray(np.tile([20.0, 5.0], (mach.size, 1))[:, :n_fin_sets]),
+        friction_factor=jnp.asarray(0.5),
+        friction_length=jnp.asarray(4.0),
+        reference_area=jnp.asarray(np.pi * 0.12**2 / 4),
+        reference_length=jnp.asarray(0.06),
+        reference_station=jnp.asarray(reference_station),
+    )
+
+
+@pytest.fixture(scope="session")
+def synthetic_aero():
+    return (synthetic_table(reference_station=2.8), synthetic_table(reference_station=1.7))
