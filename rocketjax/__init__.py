@@ -1,4 +1,5 @@
-"""rocketjax: a JAX-vectorised, differentiable 6-DOF simulator of multi-stage solid sounding rockets.
+"""rocketjax: a JAX-vectorised, differentiable 6-DOF simulator of multi-stage solid
+sounding rockets.
 
 Importing rocketjax switches JAX to 64-bit floats (``jax_enable_x64``): the dynamics are
 integrated in float64 (release points of ~10^5 m need it; see ``benchmarks/RESULTS.md``).

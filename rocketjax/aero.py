@@ -6,7 +6,8 @@ alpha = atan2(|v_perp|, u), e_perp = v_perp / |v_perp|, dynamic pressure q = rho
 M = V / a, S and l the reference area and length, and omega* = omega l / (2 V). Then
 
 * axial force ``F_x = -q S C_x``, with
-  ``C_x = C_x0^f + C_x0^p + C_x0^b [motor off] + C_xi_alpha alpha^2 + sum_k C_xi_delta,k delta_k^2``
+  ``C_x = C_x0^f + C_x0^p + C_x0^b [motor off] + C_xi_alpha alpha^2
+  + sum_k C_xi_delta,k delta_k^2``
   and Fleeman's friction ``C_x0^f = friction_factor (M / (q friction_length))^0.2`` (q in Pa);
 * normal force ``F_perp = -q S (C_z_alpha alpha e_perp + C_z_omega (l / 2V) (x_b x omega))``:
   C_z_alpha > 0 opposes the crossflow (the usual C_N_alpha); C_z_omega is the usual C_Nq;

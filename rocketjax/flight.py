@@ -135,9 +135,10 @@ def _result_message(code: int) -> str:
     return name.replace("_", " ")
 
 
-def simulate(mission: Mission, ts, options: SolverOptions = SolverOptions()) -> Flight:
+def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flight:
     """Fly ``mission`` and sample the flight at times ``ts`` (s, non-decreasing, within
     [0, release_time]). Pure and traceable: wrap in ``jax.jit``, ``jax.vmap``, ``jax.grad``."""
+    options = SolverOptions() if options is None else options
     ts = jnp.asarray(ts, dtype=float)
     phases = mission.phases()
     solver = options.make_solver()

@@ -82,7 +82,8 @@ class FinSet(eqx.Module):
     - ``leading_edge_station``: root leading edge, m aft of the nose tip.
     - ``thickness``: maximum fin thickness, m.
     - ``cant``: cant angle, rad, |cant| <= 10 deg. Positive cant is the sense that rolls the
-      isolated fin set in the positive sense about +x_b (right-handed about the nose-pointing axis).
+      isolated fin set in the positive sense about +x_b (right-handed about the nose-pointing
+      axis).
     """
 
     count: int = eqx.field(static=True)

@@ -5,8 +5,8 @@ flight conditions, so the mass flow |ṁ| = propellant_mass / burn_time is const
 hollow cylinder (outer radius R, length L, initial bore radius r0) that burns radially outward
 ("radial burn" of Eke): its centre of mass stays at ``grain_station`` and its density stays
 constant, so with the bore radius r(t) its axial and transverse inertias about its own centre are
-I_xx = m (R^2 + r^2) / 2 and I_yy = m (3 (R^2 + r^2) + L^2) / 12, with r^2 = R^2 - (R^2 - r0^2) m/m0.
-Both are affine in the propellant mass m, hence in time.
+I_xx = m (R^2 + r^2) / 2 and I_yy = m (3 (R^2 + r^2) + L^2) / 12, with
+r^2 = R^2 - (R^2 - r0^2) m/m0 (quadratic in the propellant mass m, hence in time).
 
 Thrust misalignment (the paper's Fig. 12): the thrust direction in body axes is
 d = [cos phi, sin phi sin theta, sin phi cos theta], so theta = 0 puts the lateral component along
@@ -104,7 +104,7 @@ class SolidMotor(eqx.Module):
         return self.thrust / self.mass_flow_rate
 
     def propellant_mass_at(self, time_since_ignition):
-        """Remaining propellant (kg) a time (s) after ignition (full before, zero after burnout)."""
+        """Remaining propellant (kg) a time (s) after ignition (full before, 0 after burnout)."""
         burnt = jnp.clip(time_since_ignition, 0.0, self.burn_time) * self.mass_flow_rate
         return self.propellant_mass - burnt
 

@@ -16,7 +16,8 @@ propellant, for which the stated Isp check is relaxed by giving the implied Isp)
 
 **Mass model** (the paper gives no centres of mass or inertias; component masses and shapes
 chosen to be physically plausible for a 0.12/0.235 m sounding rocket, propellant density
-~1,750 kg/m^3, steel booster case, aluminium fins). Each component is a uniform solid or thin-walled
+~1,750 kg/m^3, steel booster case, aluminium fins). Each component is a uniform solid or
+thin-walled
 cylinder/cone; ``paper_mass_components()`` lists them and ``tests/test_paper_rocket.py`` checks
 the sums against Table 1. Stage-2 grain: tube R 0.055 m, bore 0.0352 m, L 1.50 m at 1.25-2.75
 (centre 2.00), nozzle exit at 3.00. Stage-1 grain: tube R 0.1125 m, bore 0.0644 m, L 0.62 m at
@@ -93,7 +94,7 @@ def _fins(mass, count, centroid_station, root_radius, span):
 
 
 def paper_mass_components():
-    """Dry-structure components of each stage: dict stage name -> list of (name, MassProperties)."""
+    """Dry-structure components of each stage: {stage name: [(part name, MassProperties)]}."""
     stage2 = [
         ("nose shell (tangent ogive, GFRP)", _tube(1.0, 0.10, 0.50, 0.045)),
         ("payload and avionics", _solid_cylinder(11.0, 0.50, 1.10, 0.055)),

@@ -13,11 +13,13 @@ import rocketjax as rj
 from rocketjax import paper, quaternion
 from rocketjax.dynamics import axis_point, loads, phase_mass_properties, rigid_body_accelerations
 
+DEG = math.pi / 180
+
 
 def _misaligned_mission(
     aero,
-    phi=math.radians(0.2),
-    theta=math.radians(-70.0),
+    phi=0.2 * DEG,
+    theta=-70.0 * DEG,
     phi2=0.0,
     theta2=0.0,
     cant1=0.0,
