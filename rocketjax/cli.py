@@ -1,0 +1,81 @@
+"""Command-line interface: ``rocketjax validate`` (more subcommands as they land)."""
+
+import argparse
+import json
+import sys
+import time
+
+import numpy as np
+
+
+def _validate(args) -> int:
+    import jax
+
+    from . import paper
+    from .flight import SolverOptions, simulate
+
+    ts = np.round(np.arange(0.0, 2.0 + 1e-9, 0.01), 10)
+    options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
+    fly = jax.jit(lambda mission: simulate(mission, ts, options))
+    mission = paper.validation_mission()
+    start = time.perf_counter()
+    flight = jax.block_until_ready(fly(mission))
+    cold = time.perf_counter() - start
+    start = time.perf_counter()
+    flight = jax.block_until_ready(fly(mission))
+    warm = time.perf_counter() - start
+    flight.check()
+    if args.json:
+        out = {
+            "t": ts.tolist(),
+            "mass": np.asarray(flight.mass).tolist(),
+            "position_G": np.asarray(flight.position_G).tolist(),
+            "velocity_G": np.asarray(flight.velocity_G).tolist(),
+            "omega_b": np.asarray(flight.omega_b).tolist(),
+            "solver": {
+                "name": args.solver,
+                "rtol": args.rtol,
+                "status": "success",
+                "steps": int(flight.num_steps),
+                "compile_and_run_s": cold,
+                "run_s": warm,
+            },
+        }
+        json.dump(out, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    p, v, w = (np.asarray(x)[-1] for x in (flight.position_G, flight.velocity_G, flight.omega_b))
+    print("Sect. 2.3.2 validation case: 70 kg, 20 kg grain, 20 kN for 2.0 s, vertical launch,")
+    print("no aerodynamics, 10 N body-fixed lateral force at the initial centre of mass.")
+    print(f"solver {args.solver} rtol {args.rtol:g}: {int(flight.num_steps)} steps; "
+          f"compile+run {cold:.2f} s, run {warm * 1e3:.2f} ms")
+    print(f"t = 2.0 s: mass {float(flight.mass[-1]):.3f} kg, altitude {-p[2]:.3f} m, "
+          f"lateral x_G {p[0]:.4f} m")
+    print(f"  velocity_G [{v[0]:.4f}, {v[1]:.4f}, {v[2]:.4f}] m/s, "
+          f"omega_b [{w[0]:.5f}, {w[1]:.5f}, {w[2]:.5f}] rad/s")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="rocketjax",
+        description="JAX 6-DOF simulator of multi-stage solid sounding rockets (SI units).",
+    )
+    commands = parser.add_subparsers(dest="command", required=True)
+    validate = commands.add_parser(
+        "validate", help="run the paper's Sect. 2.3.2 dynamics validation case"
+    )
+    validate.add_argument("--json", action="store_true", help="print one JSON object")
+    validate.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
+    validate.add_argument("--rtol", type=float, default=1e-10, help="rtol = atol of the solver")
+    validate.set_defaults(handler=_validate)
+    return parser
+
+
+def main(argv=None) -> int:
+    args = build_parser().parse_args(argv)
+    return args.handler(args)
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

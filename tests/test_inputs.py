@@ -1,0 +1,85 @@
+"""Bad input raises at construction, naming the field, its value and the allowed range."""
+
+import math
+
+import pytest
+
+import rocketjax as rj
+from rocketjax import paper
+
+
+def _motor(**overrides):
+    kwargs = dict(thrust=5950.0, burn_time=4.6, specific_impulse=190.0, propellant_mass=14.7,
+                  grain_station=2.0, grain_length=1.5, grain_outer_radius=0.055,
+                  grain_inner_radius=0.035, nozzle_exit_station=3.0)
+    kwargs.update(overrides)
+    return rj.SolidMotor(**kwargs)
+
+
+def _fin(**overrides):
+    kwargs = dict(count=4, span=0.15, root_chord=0.15, tip_chord=0.15,
+                  leading_edge_sweep=math.radians(45), leading_edge_station=2.65)
+    kwargs.update(overrides)
+    return rj.FinSet(**kwargs)
+
+
+@pytest.mark.parametrize(
+    "make, pattern",
+    [
+        (lambda: _motor(burn_time=0.0), r"SolidMotor\.burn_time = 0\.0 s is outside .*\(0\.0, inf"),
+        (lambda: _motor(burn_time=-1.0), r"SolidMotor\.burn_time = -1\.0"),
+        (lambda: _motor(thrust=-5.0), r"SolidMotor\.thrust = -5\.0 N"),
+        (lambda: _motor(propellant_mass=0.0), r"SolidMotor\.propellant_mass = 0\.0 kg"),
+        (lambda: _motor(specific_impulse=250.0), r"specific_impulse = 250\.0 s is inconsistent"),
+        (lambda: _motor(grain_inner_radius=0.06), r"grain_inner_radius = 0\.06 m must be less"),
+        (lambda: _motor(nozzle_exit_station=1.0), r"nozzle_exit_station = 1\.0 m must be >="),
+        (lambda: _motor(thrust_misalignment=math.radians(11)), r"thrust_misalignment = 0\.19"),
+        (lambda: _fin(root_chord=-0.1), r"FinSet\.root_chord = -0\.1 m is outside"),
+        (lambda: _fin(tip_chord=-0.01), r"FinSet\.tip_chord = -0\.01 m"),
+        (lambda: _fin(span=0.0), r"FinSet\.span = 0\.0 m"),
+        (lambda: _fin(cant=math.radians(10.5)), r"FinSet\.cant = 0\.183.* \[-0\.174"),
+        (lambda: _fin(count=2), r"FinSet\.count = 2"),
+        (lambda: rj.NoseCone(0.5, 0.12, "parabolic"), r"NoseCone\.shape = 'parabolic'"),
+        (lambda: rj.Cylinder(-1.0, 0.1), r"Cylinder\.length = -1\.0 m"),
+        (lambda: rj.Launch(elevation=math.radians(95)), r"Launch\.elevation = 1\.65"),
+        (lambda: rj.Timeline([-1.0], [0.0], 100.0), r"Timeline\.ignition_delays = \[-1\.0\] s"),
+        (lambda: rj.SolverOptions(solver="euler"), r"SolverOptions\.solver = 'euler'"),
+        (lambda: rj.SolverOptions(rtol=0.0), r"SolverOptions\.rtol = 0\.0"),
+    ],
+)
+def test_bad_component_input_raises(make, pattern):
+    with pytest.raises(ValueError, match=pattern):
+        make()
+
+
+def test_bad_stage_masses_raise():
+    motor = _motor()
+    with pytest.raises(ValueError, match=r"Stage\[s2\]\.mass = -3\.0 kg"):
+        rj.Stage(mass=-3.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, 10.0],
+                 motor=motor, name="s2")
+    with pytest.raises(ValueError, match=r"propellant_mass = 14\.7 kg must be less than .*mass"):
+        rj.Stage(mass=10.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, 10.0],
+                 motor=motor, name="s2")
+    with pytest.raises(ValueError, match="triangle inequality"):
+        rj.Stage(mass=37.0, structure_centre_of_mass=1.4, structure_inertia=[30.0, 10.0],
+                 motor=motor, name="s2")
+    with pytest.raises(ValueError, match="symmetric positive definite"):
+        rj.Stage(mass=37.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, -10.0],
+                 motor=motor, name="s2")
+
+
+def test_inconsistent_layout_raises():
+    good = paper.paper_rocket()
+    stage2 = good.stages[1]
+    bad_fin = rj.Stage(mass=stage2.mass, structure_centre_of_mass=1.4,
+                       structure_inertia=stage2.structure_inertia, motor=stage2.motor,
+                       sections=stage2.sections, fin_sets=(_fin(leading_edge_station=3.5),))
+    with pytest.raises(ValueError, match=r"fin_sets\[0\]\.leading_edge_station = 3\.5 m lies"):
+        rj.Rocket((good.stages[0], bad_fin))
+    mismatched = rj.Stage(mass=stage2.mass, structure_centre_of_mass=1.4,
+                          structure_inertia=stage2.structure_inertia, motor=stage2.motor,
+                          sections=(rj.NoseCone(0.5, 0.12), rj.Cylinder(2.5, 0.13)))
+    with pytest.raises(ValueError, match="fore diameter 0.13 m does not match"):
+        rj.Rocket((good.stages[0], mismatched))
+    with pytest.raises(ValueError, match="release_time = 1.0 s must be >="):
+        rj.Mission(rocket=good, timeline=rj.Timeline([18.0], [0.0], 1.0))
