@@ -1,0 +1,395 @@
+"""Geometry of a finned body of revolution and its cruciform panel mesh.
+
+Frames and units (SI throughout):
+
+* **Stations** ``X`` are measured in metres *aft* from the nose tip along the body axis
+  (``X = -x_body``, where the body axis ``x_body`` points forward toward the nose).
+* The panel mesh lives in the two mean planes of a "+" cruciform: the horizontal plane
+  (spanned by ``X`` and the lateral coordinate ``s = Y``, normal ``+Z``) and the vertical
+  plane (``X`` and ``s = Z``, normal ``+Y``). Both planes carry an identical mesh, so the
+  mesh is built once in plane coordinates ``(X, s)``; ``s`` runs from ``-s_max`` to ``+s_max``.
+
+The body is represented in each plane by the flat planform ``|s| < R(X)`` (Fig. 3 of the
+paper: the "equivalent cruciform model"), the fins by their exposed trapezoids
+``R_root < |s| < R_root + span``. All panels are Woodward trapezoids with streamwise side
+edges and straight (possibly swept) leading and trailing edges.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+__all__ = [
+    "NoseCone",
+    "Cylinder",
+    "Transition",
+    "FinSet",
+    "Configuration",
+    "PanelMesh",
+    "build_mesh",
+]
+
+
+@dataclass(frozen=True)
+class NoseCone:
+    """Pointed nose. ``length`` and ``base_diameter`` in m; ``shape`` is
+    ``"tangent_ogive"`` or ``"cone"``."""
+
+    length: float
+    base_diameter: float
+    shape: str = "tangent_ogive"
+
+    def __post_init__(self):
+        if self.shape not in ("tangent_ogive", "cone"):
+            raise ValueError(f"unknown nose shape {self.shape!r}")
+        if self.length <= 0 or self.base_diameter <= 0:
+            raise ValueError("nose length and diameter must be positive")
+
+    @property
+    def fore_diameter(self) -> float:
+        return 0.0
+
+    @property
+    def aft_diameter(self) -> float:
+        return self.base_diameter
+
+    def radius(self, x):
+        """Radius (m) at distance ``x`` (m) aft of the section's fore end."""
+        x = np.clip(np.asarray(x, float), 0.0, self.length)
+        rn, ln = 0.5 * self.base_diameter, self.length
+        if self.shape == "cone":
+            return rn * x / ln
+        rho = (rn * rn + ln * ln) / (2.0 * rn)
+        return np.sqrt(np.maximum(rho * rho - (ln - x) ** 2, 0.0)) + rn - rho
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Constant-diameter body section; ``length``, ``diameter`` in m."""
+
+    length: float
+    diameter: float
+
+    @property
+    def fore_diameter(self) -> float:
+        return self.diameter
+
+    @property
+    def aft_diameter(self) -> float:
+        return self.diameter
+
+    def radius(self, x):
+        return np.full_like(np.asarray(x, float), 0.5 * self.diameter)
+
+
+@dataclass(frozen=True)
+class Transition:
+    """Conical frustum (flare if ``aft_diameter > fore_diameter``); all in m."""
+
+    length: float
+    fore_diameter: float
+    aft_diameter: float
+
+    def radius(self, x):
+        x = np.clip(np.asarray(x, float), 0.0, self.length)
+        return 0.5 * (self.fore_diameter + (self.aft_diameter - self.fore_diameter) * x / self.length)
+
+
+@dataclass(frozen=True)
+class FinSet:
+    """A set of ``count`` identical trapezoidal fins (only ``count == 4``, "+" cruciform in the
+    two mean planes, is supported by the panel method).
+
+    ``span`` is the exposed semispan (m, from the body surface), ``root_chord``/``tip_chord`` in
+    m, ``leading_edge_sweep`` in rad, ``leading_edge_station`` = station of the root leading
+    edge (m aft of the nose tip), ``thickness`` = maximum section thickness (m).
+    """
+
+    count: int
+    span: float
+    root_chord: float
+    tip_chord: float
+    leading_edge_sweep: float
+    leading_edge_station: float
+    thickness: float
+
+    def __post_init__(self):
+        if self.count != 4:
+            raise ValueError("the cruciform panel model needs 4 fins per set")
+
+    @property
+    def trailing_edge_station_root(self) -> float:
+        return self.leading_edge_station + self.root_chord
+
+    @property
+    def planform_area(self) -> float:
+        """Exposed planform area of ONE fin (m^2)."""
+        return 0.5 * (self.root_chord + self.tip_chord) * self.span
+
+    def chord(self, eta):
+        """Chord (m) at spanwise distance ``eta`` (m) from the root."""
+        return self.root_chord + (self.tip_chord - self.root_chord) * np.asarray(eta) / self.span
+
+
+@dataclass(frozen=True)
+class Configuration:
+    """A flight configuration: body sections consecutive from the nose tip, then fin sets.
+
+    ``fin_sets`` order is the order of the ``*_delta`` table columns. A fin set may be ``None``
+    to keep a column (e.g. stage 2 alone keeps column 0 for the absent stage-1 fins).
+    """
+
+    sections: tuple
+    fin_sets: tuple
+    name: str = "configuration"
+
+    def __post_init__(self):
+        if not self.sections or not isinstance(self.sections[0], NoseCone):
+            raise ValueError("the first section must be a NoseCone")
+        for a, b in zip(self.sections[:-1], self.sections[1:], strict=True):
+            if abs(a.aft_diameter - b.fore_diameter) > 1e-9:
+                raise ValueError("body sections must join with equal diameters")
+            if b.aft_diameter < b.fore_diameter - 1e-12:
+                raise ValueError("boattails (decreasing radius) are not supported")
+
+    # --- body of revolution -------------------------------------------------------------
+    @property
+    def section_stations(self) -> np.ndarray:
+        """Stations (m) of the section boundaries, nose tip first."""
+        return np.concatenate([[0.0], np.cumsum([s.length for s in self.sections])])
+
+    @property
+    def length(self) -> float:
+        return float(self.section_stations[-1])
+
+    @property
+    def base_diameter(self) -> float:
+        return float(self.sections[-1].aft_diameter)
+
+    @property
+    def max_diameter(self) -> float:
+        return float(max(s.aft_diameter for s in self.sections))
+
+    def radius(self, X):
+        """Body radius R(X) (m) at stations ``X`` (m aft of the nose tip)."""
+        X = np.asarray(X, float)
+        st = self.section_stations
+        out = np.zeros_like(X)
+        for k, sec in enumerate(self.sections):
+            m = (X >= st[k]) & (X <= st[k + 1])
+            out = np.where(m, sec.radius(X - st[k]), out)
+        return out
+
+    def radius_slope(self, X, h=1e-6):
+        """dR/dX (central difference of the analytic radius)."""
+        X = np.asarray(X, float)
+        lo = np.clip(X - h, 0.0, self.length)
+        hi = np.clip(X + h, 0.0, self.length)
+        return (self.radius(hi) - self.radius(lo)) / (hi - lo)
+
+    def body_wetted_area(self, n=4001) -> float:
+        """Lateral surface area of the body of revolution (m^2), base excluded."""
+        X = np.linspace(0.0, self.length, n)
+        R = self.radius(X)
+        ds = np.hypot(np.diff(X), np.diff(R))
+        return float(np.sum(np.pi * (R[1:] + R[:-1]) * ds))
+
+    def station_of_radius(self, s):
+        """Most forward station where R(X) >= s (the body planform 'leading edge')."""
+        X = np.linspace(0.0, self.length, 200001)
+        R = np.maximum.accumulate(self.radius(X))
+        s = np.asarray(s, float)
+        idx = np.searchsorted(R, s, side="left")
+        idx = np.clip(idx, 1, len(X) - 1)
+        r0, r1 = R[idx - 1], R[idx]
+        t = np.where(r1 > r0, (s - r0) / np.where(r1 > r0, r1 - r0, 1.0), 0.0)
+        return np.where(s <= 0.0, 0.0, X[idx - 1] + t * (X[idx] - X[idx - 1]))
+
+    @property
+    def active_fin_sets(self):
+        return [(k, f) for k, f in enumerate(self.fin_sets) if f is not None]
+
+    def fin_root_radius(self, fin: FinSet) -> float:
+        """Body radius at the fin root (m); the root must lie on a constant-radius part."""
+        X = np.linspace(fin.leading_edge_station, fin.trailing_edge_station_root, 11)
+        R = self.radius(X)
+        if np.ptp(R) > 1e-9:
+            raise ValueError("fin roots must sit on a cylinder")
+        return float(R[0])
+
+    def wetted_area(self) -> float:
+        """Body lateral area plus both faces of every exposed fin (m^2)."""
+        fins = sum(f.count * 2.0 * f.planform_area for _, f in self.active_fin_sets)
+        return self.body_wetted_area() + fins
+
+    def describe(self) -> dict:
+        """JSON-serialisable description (for table provenance)."""
+
+        def d(obj):
+            return {"type": type(obj).__name__, **obj.__dict__}
+
+        return {
+            "name": self.name,
+            "sections": [d(s) for s in self.sections],
+            "fin_sets": [None if f is None else d(f) for f in self.fin_sets],
+        }
+
+
+@dataclass
+class PanelMesh:
+    """Constant-pressure panels of ONE mean plane, in plane coordinates (X aft, s lateral).
+
+    Each panel ``j`` is the trapezoid with streamwise side edges at ``eta1[j] < eta2[j]`` (m),
+    leading edge from ``(xle1, eta1)`` to ``(xle2, eta2)`` and trailing edge from
+    ``(xte1, eta1)`` to ``(xte2, eta2)``. ``kind[j]`` is ``-1`` for body panels, else the
+    fin-set index. ``xc, sc`` is the control point (95 % local chord; spanwise at
+    ``(1 + c_t/(c_r + c_t))/3`` of the panel span from its inboard edge, as in USSAERO).
+    """
+
+    eta1: np.ndarray
+    eta2: np.ndarray
+    xle1: np.ndarray
+    xle2: np.ndarray
+    xte1: np.ndarray
+    xte2: np.ndarray
+    kind: np.ndarray
+    xc: np.ndarray = field(init=False)
+    sc: np.ndarray = field(init=False)
+
+    def __post_init__(self):
+        c1, c2 = self.xte1 - self.xle1, self.xte2 - self.xle2
+        right = 0.5 * (self.eta1 + self.eta2) > 0.0
+        # inboard ("root") edge: eta1 on the right half, eta2 on the left half
+        c_root = np.where(right, c1, c2)
+        c_tip = np.where(right, c2, c1)
+        frac = (1.0 + c_tip / (c_root + c_tip)) / 3.0
+        w = self.eta2 - self.eta1
+        self.sc = np.where(right, self.eta1 + frac * w, self.eta2 - frac * w)
+        t = (self.sc - self.eta1) / w
+        xle = self.xle1 + t * (self.xle2 - self.xle1)
+        xte = self.xte1 + t * (self.xte2 - self.xte1)
+        self.xc = xle + 0.95 * (xte - xle)
+
+    def vlm_points(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """Subsonic (vortex-lattice equivalent) geometry: control point at 3/4 chord and load
+        point at 1/4 chord, both at mid-span. Returns ``(xc, sc, xload, sload)`` (m)."""
+        s = 0.5 * (self.eta1 + self.eta2)
+        xle = 0.5 * (self.xle1 + self.xle2)
+        c = 0.5 * ((self.xte1 - self.xle1) + (self.xte2 - self.xle2))
+        return xle + 0.75 * c, s, xle + 0.25 * c, s
+
+    @property
+    def n(self) -> int:
+        return int(self.eta1.size)
+
+    @property
+    def area(self) -> np.ndarray:
+        """Panel area (m^2)."""
+        return 0.5 * ((self.xte1 - self.xle1) + (self.xte2 - self.xle2)) * (self.eta2 - self.eta1)
+
+    @property
+    def centroid(self) -> tuple[np.ndarray, np.ndarray]:
+        """Area centroid (X, s) of each trapezoid (m)."""
+        c1, c2 = self.xte1 - self.xle1, self.xte2 - self.xle2
+        w = self.eta2 - self.eta1
+        t = (c1 + 2.0 * c2) / (3.0 * (c1 + c2))  # spanwise centroid fraction from eta1
+        s = self.eta1 + t * w
+        # X centroid: integrate the chord midpoint weighted by chord over the span
+        a1, a2 = 0.5 * (self.xle1 + self.xte1), 0.5 * (self.xle2 + self.xte2)
+        xm = (c1 * (2 * a1 + a2) + c2 * (a1 + 2 * a2)) / (3.0 * (c1 + c2))
+        return xm, s
+
+
+def _grid(xle_in, xte_in, s_in, xle_out, xte_out, s_out, nc, ns, kind):
+    """Split one trapezoid (inboard edge at s_in, outboard at s_out > s_in) into nc x ns panels
+    at equal fractions of the local chord and of the span."""
+    u = np.linspace(0.0, 1.0, ns + 1)
+    v = np.linspace(0.0, 1.0, nc + 1)
+    s = s_in + u * (s_out - s_in)
+    xle = xle_in + u * (xle_out - xle_in)
+    xte = xte_in + u * (xte_out - xte_in)
+    X = xle[:, None] + v[None, :] * (xte - xle)[:, None]  # (ns+1, nc+1)
+    e1 = np.repeat(s[:-1], nc)
+    e2 = np.repeat(s[1:], nc)
+    return dict(
+        eta1=e1,
+        eta2=e2,
+        xle1=X[:-1, :-1].ravel(),
+        xle2=X[1:, :-1].ravel(),
+        xte1=X[:-1, 1:].ravel(),
+        xte2=X[1:, 1:].ravel(),
+        kind=np.full(e1.size, kind, int),
+    )
+
+
+def build_mesh(config: Configuration, panel_density: float = 1.0) -> PanelMesh:
+    """Cruciform-plane mesh of ``config`` (one plane; the other plane is identical).
+
+    ``panel_density`` scales the panel counts in both directions (1.0 = table default,
+    about 700 panels per plane for the paper's full stack).
+    """
+    dens = float(panel_density)
+    parts = []
+    fins = config.active_fin_sets
+    # fin panels
+    fin_breaks = []
+    for k, f in fins:
+        r = config.fin_root_radius(f)
+        ns = max(2, round(6 * dens))
+        nc = max(2, round(6 * dens))
+        x_tip = f.leading_edge_station + f.span * math.tan(f.leading_edge_sweep)
+        parts.append(
+            _grid(
+                f.leading_edge_station,
+                f.trailing_edge_station_root,
+                r,
+                x_tip,
+                x_tip + f.tip_chord,
+                r + f.span,
+                nc,
+                ns,
+                k,
+            )
+        )
+        fin_breaks.append((f.leading_edge_station, f.trailing_edge_station_root, nc))
+    # body strips
+    radii = sorted({0.0} | {0.5 * s.aft_diameter for s in config.sections})
+    breaks = sorted(
+        set(np.round(config.section_stations, 12))
+        | {round(b, 12) for a, b2, _ in fin_breaks for b in (a, b2)}
+    )
+    h_body = config.max_diameter / (2.5 * dens)  # target chordwise panel length on the body
+    for ra, rb in zip(radii[:-1], radii[1:], strict=True):
+        nsb = max(2, round(3 * dens * (rb - ra) / radii[-1] * (len(radii) - 1)))
+        s_edges = ra + (rb - ra) * np.linspace(0.0, 1.0, nsb + 1)
+        # the band's inner edge starts where the body first EXCEEDS r_a (e.g. the flare, not
+        # the nose shoulder that merely reaches r_a)
+        xle_edges = config.station_of_radius(s_edges + np.r_[1e-9 * radii[-1], np.zeros(nsb)])
+        for s0, s1, x0, x1 in zip(s_edges[:-1], s_edges[1:], xle_edges[:-1], xle_edges[1:], strict=True):
+            bk = [b for b in breaks if b > x1 + 1e-9]
+            stations = [None] + bk  # None = the swept planform leading edge
+            for a, b in zip(stations[:-1], stations[1:], strict=True):
+                a_in, a_out = (x0, x1) if a is None else (a, a)
+                # align with fin chordwise panels where the segment lies under a fin root
+                nc = None
+                for fa, fb, fnc in fin_breaks:
+                    if a is not None and abs(a - fa) < 1e-9 and abs(b - fb) < 1e-9:
+                        nc = fnc
+                if nc is None:
+                    nc = max(1, math.ceil((b - 0.5 * (a_in + a_out)) / h_body))
+                parts.append(_grid(a_in, b, s0, a_out, b, s1, nc, 1, -1))
+    right = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
+    # mirror to the left half: eta -> -eta swaps the roles of the two side edges
+    left = dict(
+        eta1=-right["eta2"],
+        eta2=-right["eta1"],
+        xle1=right["xle2"],
+        xle2=right["xle1"],
+        xte1=right["xte2"],
+        xte2=right["xte1"],
+        kind=right["kind"],
+    )
+    return PanelMesh(**{k: np.concatenate([right[k], left[k]]) for k in right})
