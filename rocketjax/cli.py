@@ -47,12 +47,18 @@ def _validate(args) -> int:
     p, v, w = (np.asarray(x)[-1] for x in (flight.position_G, flight.velocity_G, flight.omega_b))
     print("Sect. 2.3.2 validation case: 70 kg, 20 kg grain, 20 kN for 2.0 s, vertical launch,")
     print("no aerodynamics, 10 N body-fixed lateral force at the initial centre of mass.")
-    print(f"solver {args.solver} rtol {args.rtol:g}: {int(flight.num_steps)} steps; "
-          f"compile+run {cold:.2f} s, run {warm * 1e3:.2f} ms")
-    print(f"t = 2.0 s: mass {float(flight.mass[-1]):.3f} kg, altitude {-p[2]:.3f} m, "
-          f"lateral x_G {p[0]:.4f} m")
-    print(f"  velocity_G [{v[0]:.4f}, {v[1]:.4f}, {v[2]:.4f}] m/s, "
-          f"omega_b [{w[0]:.5f}, {w[1]:.5f}, {w[2]:.5f}] rad/s")
+    print(
+        f"solver {args.solver} rtol {args.rtol:g}: {int(flight.num_steps)} steps; "
+        f"compile+run {cold:.2f} s, run {warm * 1e3:.2f} ms"
+    )
+    print(
+        f"t = 2.0 s: mass {float(flight.mass[-1]):.3f} kg, altitude {-p[2]:.3f} m, "
+        f"lateral x_G {p[0]:.4f} m"
+    )
+    print(
+        f"  velocity_G [{v[0]:.4f}, {v[1]:.4f}, {v[2]:.4f}] m/s, "
+        f"omega_b [{w[0]:.5f}, {w[1]:.5f}, {w[2]:.5f}] rad/s"
+    )
     return 0
 
 

@@ -8,8 +8,13 @@ import numpy as np
 
 
 def test_validate_json():
-    out = subprocess.run([sys.executable, "-m", "rocketjax", "validate", "--json"],
-                         capture_output=True, text=True, check=True, timeout=600)
+    out = subprocess.run(
+        [sys.executable, "-m", "rocketjax", "validate", "--json"],
+        capture_output=True,
+        text=True,
+        check=True,
+        timeout=600,
+    )
     data = json.loads(out.stdout)
     t = np.asarray(data["t"])
     assert t.size == 201 and t[0] == 0.0 and abs(t[-1] - 2.0) < 1e-12

@@ -9,16 +9,30 @@ from rocketjax import paper
 
 
 def _motor(**overrides):
-    kwargs = dict(thrust=5950.0, burn_time=4.6, specific_impulse=190.0, propellant_mass=14.7,
-                  grain_station=2.0, grain_length=1.5, grain_outer_radius=0.055,
-                  grain_inner_radius=0.035, nozzle_exit_station=3.0)
+    kwargs = dict(
+        thrust=5950.0,
+        burn_time=4.6,
+        specific_impulse=190.0,
+        propellant_mass=14.7,
+        grain_station=2.0,
+        grain_length=1.5,
+        grain_outer_radius=0.055,
+        grain_inner_radius=0.035,
+        nozzle_exit_station=3.0,
+    )
     kwargs.update(overrides)
     return rj.SolidMotor(**kwargs)
 
 
 def _fin(**overrides):
-    kwargs = dict(count=4, span=0.15, root_chord=0.15, tip_chord=0.15,
-                  leading_edge_sweep=math.radians(45), leading_edge_station=2.65)
+    kwargs = dict(
+        count=4,
+        span=0.15,
+        root_chord=0.15,
+        tip_chord=0.15,
+        leading_edge_sweep=math.radians(45),
+        leading_edge_station=2.65,
+    )
     kwargs.update(overrides)
     return rj.FinSet(**kwargs)
 
@@ -26,7 +40,10 @@ def _fin(**overrides):
 @pytest.mark.parametrize(
     "make, pattern",
     [
-        (lambda: _motor(burn_time=0.0), r"SolidMotor\.burn_time = 0\.0 s is outside .*\(0\.0, inf"),
+        (
+            lambda: _motor(burn_time=0.0),
+            r"SolidMotor\.burn_time = 0\.0 s is outside .*\(0\.0, inf",
+        ),
         (lambda: _motor(burn_time=-1.0), r"SolidMotor\.burn_time = -1\.0"),
         (lambda: _motor(thrust=-5.0), r"SolidMotor\.thrust = -5\.0 N"),
         (lambda: _motor(propellant_mass=0.0), r"SolidMotor\.propellant_mass = 0\.0 kg"),
@@ -55,30 +72,59 @@ def test_bad_component_input_raises(make, pattern):
 def test_bad_stage_masses_raise():
     motor = _motor()
     with pytest.raises(ValueError, match=r"Stage\[s2\]\.mass = -3\.0 kg"):
-        rj.Stage(mass=-3.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, 10.0],
-                 motor=motor, name="s2")
+        rj.Stage(
+            mass=-3.0,
+            structure_centre_of_mass=1.4,
+            structure_inertia=[0.1, 10.0],
+            motor=motor,
+            name="s2",
+        )
     with pytest.raises(ValueError, match=r"propellant_mass = 14\.7 kg must be less than .*mass"):
-        rj.Stage(mass=10.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, 10.0],
-                 motor=motor, name="s2")
+        rj.Stage(
+            mass=10.0,
+            structure_centre_of_mass=1.4,
+            structure_inertia=[0.1, 10.0],
+            motor=motor,
+            name="s2",
+        )
     with pytest.raises(ValueError, match="triangle inequality"):
-        rj.Stage(mass=37.0, structure_centre_of_mass=1.4, structure_inertia=[30.0, 10.0],
-                 motor=motor, name="s2")
+        rj.Stage(
+            mass=37.0,
+            structure_centre_of_mass=1.4,
+            structure_inertia=[30.0, 10.0],
+            motor=motor,
+            name="s2",
+        )
     with pytest.raises(ValueError, match="symmetric positive definite"):
-        rj.Stage(mass=37.0, structure_centre_of_mass=1.4, structure_inertia=[0.1, -10.0],
-                 motor=motor, name="s2")
+        rj.Stage(
+            mass=37.0,
+            structure_centre_of_mass=1.4,
+            structure_inertia=[0.1, -10.0],
+            motor=motor,
+            name="s2",
+        )
 
 
 def test_inconsistent_layout_raises():
     good = paper.paper_rocket()
     stage2 = good.stages[1]
-    bad_fin = rj.Stage(mass=stage2.mass, structure_centre_of_mass=1.4,
-                       structure_inertia=stage2.structure_inertia, motor=stage2.motor,
-                       sections=stage2.sections, fin_sets=(_fin(leading_edge_station=3.5),))
+    bad_fin = rj.Stage(
+        mass=stage2.mass,
+        structure_centre_of_mass=1.4,
+        structure_inertia=stage2.structure_inertia,
+        motor=stage2.motor,
+        sections=stage2.sections,
+        fin_sets=(_fin(leading_edge_station=3.5),),
+    )
     with pytest.raises(ValueError, match=r"fin_sets\[0\]\.leading_edge_station = 3\.5 m lies"):
         rj.Rocket((good.stages[0], bad_fin))
-    mismatched = rj.Stage(mass=stage2.mass, structure_centre_of_mass=1.4,
-                          structure_inertia=stage2.structure_inertia, motor=stage2.motor,
-                          sections=(rj.NoseCone(0.5, 0.12), rj.Cylinder(2.5, 0.13)))
+    mismatched = rj.Stage(
+        mass=stage2.mass,
+        structure_centre_of_mass=1.4,
+        structure_inertia=stage2.structure_inertia,
+        motor=stage2.motor,
+        sections=(rj.NoseCone(0.5, 0.12), rj.Cylinder(2.5, 0.13)),
+    )
     with pytest.raises(ValueError, match="fore diameter 0.13 m does not match"):
         rj.Rocket((good.stages[0], mismatched))
     with pytest.raises(ValueError, match="release_time = 1.0 s must be >="):

@@ -14,8 +14,11 @@ def test_table1_masses_and_isp():
     np.testing.assert_allclose(float(s2.motor.propellant_mass), 14.7)
     np.testing.assert_allclose(float(s1.mass + s2.mass), 92.0)
     for stage in rocket.stages:  # propellant = T t_b / (Isp g0) within the 2 % model check
-        implied = stage.motor.thrust * stage.motor.burn_time / (
-            stage.motor.propellant_mass * STANDARD_GRAVITY)
+        implied = (
+            stage.motor.thrust
+            * stage.motor.burn_time
+            / (stage.motor.propellant_mass * STANDARD_GRAVITY)
+        )
         assert abs(float(implied) / 190.0 - 1) < 2e-3
 
 
@@ -25,8 +28,9 @@ def test_mass_model_components_sum_to_table1():
     dry2 = sum(float(c.mass) for _, c in components["stage 2"])
     np.testing.assert_allclose(dry1, 26.0)
     np.testing.assert_allclose(dry2, 37.0 - 14.7)
-    payload = sum(float(c.mass) for n, c in components["stage 2"] if n.startswith(("nose",
-                                                                                   "payload")))
+    payload = sum(
+        float(c.mass) for n, c in components["stage 2"] if n.startswith(("nose", "payload"))
+    )
     np.testing.assert_allclose(payload, 12.0)  # the 12 kg payload compartment
 
 

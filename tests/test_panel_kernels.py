@@ -1,0 +1,107 @@
+"""Analytic checks of the panel kernels and of the solver on simple planforms (numpy only)."""
+
+import math
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from rocketjax_panel.geometry import Configuration, Cylinder, NoseCone, PanelMesh, build_mesh
+from rocketjax_panel.singularities import crossplane_wash, horseshoe_wash, inplane_wash
+from rocketjax_panel.solve import solve_mach
+
+
+def rect_wing(c, b, nc, ns):
+    """Flat rectangular wing, chord c, span b (m), nc x ns panels, LE at X = 0."""
+    s = np.linspace(-b / 2, b / 2, ns + 1)
+    x = np.linspace(0, c, nc + 1)
+    e1, x1 = np.meshgrid(s[:-1], x[:-1], indexing="ij")
+    e2, _ = np.meshgrid(s[1:], x[:-1], indexing="ij")
+    _, x2 = np.meshgrid(s[:-1], x[1:], indexing="ij")
+    e1, e2, x1, x2 = (a.ravel() for a in (e1, e2, x1, x2))
+    return PanelMesh(e1, e2, x1, x1, x2, x2, np.zeros(e1.size, int))
+
+
+def wing_lift_slope(mesh, mach, area):
+    if mach < 1:
+        xc, sc, _, _ = mesh.vlm_points()
+        a = horseshoe_wash(np.stack([xc, sc, 0 * sc], -1), [0, 0, 1], mesh, mach)
+    else:
+        a = inplane_wash(mesh.xc, mesh.sc, mesh, mach)
+    dcp = np.linalg.solve(a, -np.ones(mesh.n))
+    return np.sum(dcp * mesh.area) / area
+
+
+def test_two_dimensional_strip():
+    # one constant-pressure strip of chord 1, very wide: thin-airfoil log kernel (M < 1) and
+    # Ackeret w/V = -beta dCp / 4 (M > 1); tolerance 1e-4 = finite span 1e4 chords
+    m = rect_wing(1.0, 1e4, 1, 1)
+    w = inplane_wash(np.array([0.95]), np.array([0.0]), m, 0.0)[0, 0]
+    assert w == pytest.approx(math.log(0.05 / 0.95) / (4 * math.pi), rel=1e-4)
+    w = inplane_wash(np.array([0.95]), np.array([0.0]), m, 2.0)[0, 0]
+    assert w == pytest.approx(-math.sqrt(3.0) / 4, rel=1e-6)
+
+
+@pytest.mark.parametrize("mach,aspect", [(2.0, 2.0), (3.0, 1.0), (1.5, 1.0)])
+def test_supersonic_rectangular_wing(mach, aspect):
+    # linear theory, beta A >= 1: CL_alpha = 4/beta (1 - 1/(2 beta A)) exactly; 1 % allows
+    # the spanwise discretisation of the tip Mach cones (8 x 40 panels)
+    beta = math.sqrt(mach * mach - 1)
+    assert beta * aspect >= 1.0
+    cla = wing_lift_slope(rect_wing(1.0, aspect, 8, 40), mach, aspect)
+    assert cla == pytest.approx(4 / beta * (1 - 1 / (2 * beta * aspect)), rel=0.01)
+
+
+@pytest.mark.parametrize("mach", [0.0, 0.6, 2.0])
+def test_high_aspect_ratio_wing_2d_limit(mach):
+    # A = 1000: the 2-D values 2 pi / beta (subsonic) and 4 / beta (supersonic); 0.5 % covers
+    # the finite-span correction (~2/A for the subsonic lifting line)
+    beta = math.sqrt(abs(1 - mach * mach))
+    cla = wing_lift_slope(rect_wing(1.0, 1000.0, 4, 20), mach, 1000.0)
+    ref = 2 * math.pi / beta if mach < 1 else 4 / beta
+    assert cla == pytest.approx(ref, rel=0.005)
+
+
+@pytest.mark.parametrize("mach", [0.0, 0.7])
+def test_crossplane_formula_matches_biot_savart_far_field(mach):
+    # the exact constant-pressure perimeter formula and the lumped horseshoe must agree far
+    # from a single panel (chord 0.3, span 0.5): distance >= 6 chords -> 0.5 % agreement
+    m = rect_wing(0.3, 0.5, 1, 1)
+    P = np.array([[3.0, 0.1, 0.4], [2.5, -0.3, -0.6], [4.0, 0.5, 0.2]])
+    cp = crossplane_wash(P[:, 0], P[:, 1], P[:, 2], m, mach)[:, 0]
+    hs = horseshoe_wash(P, [0, 1, 0], m, mach)[:, 0]
+    np.testing.assert_allclose(cp, hs, rtol=0.005)
+
+
+def test_supersonic_crossplane_far_wake_equals_subsonic():
+    # far downstream both reduce to the 2-D crossflow of the panel's trailing vortices
+    m = rect_wing(0.3, 0.5, 1, 1)
+    P = np.array([[400.0, 0.1, 0.4], [500.0, -0.3, 0.6]])
+    sup = crossplane_wash(P[:, 0], P[:, 1], P[:, 2], m, 1.5)[:, 0]
+    sub = crossplane_wash(P[:, 0], P[:, 1], P[:, 2], m, 0.5)[:, 0]
+    np.testing.assert_allclose(sup, sub, rtol=1e-4)
+
+
+@pytest.mark.parametrize("mach", [0.3, 2.0])
+def test_slender_body_normal_force(mach):
+    # isolated cone-cylinder (10 cal), no fins: slender-body theory CN_alpha = 2 on the body
+    # cross-section. The flat cruciform image of the body is a slender wing of the same span,
+    # whose slender-wing lift 2 pi q alpha r^2 equals the body's; 10 % covers the non-slender
+    # (finite aspect ratio / Mach) effects of linear theory for the 10-degree nose.
+    d = 1.0
+    ln = 0.5 / math.tan(math.radians(10.0))
+    cfg = Configuration((NoseCone(ln, d, "cone"), Cylinder(10 - ln, d)), (), "body")
+    sol = solve_mach(
+        build_mesh(cfg, 1.5),
+        mach,
+        n_finsets=0,
+        reference_area=math.pi / 4,
+        reference_length=d,
+        reference_station=0.0,
+    )
+    assert sol.c_n_alpha == pytest.approx(2.0, rel=0.10)
+
+
+def test_import_does_not_import_jax():
+    code = "import sys, rocketjax_panel; sys.exit(1 if 'jax' in sys.modules else 0)"
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 0
