@@ -1,4 +1,4 @@
-"""Command-line interface: ``rocketjax validate`` (more subcommands as they land)."""
+"""Command-line interface: ``rocketjax validate``, ``rocketjax fly``."""
 
 import argparse
 import json
@@ -62,6 +62,56 @@ def _validate(args) -> int:
     return 0
 
 
+def _fly(args) -> int:
+    from pathlib import Path
+
+    from . import nominal
+    from .flight import SolverOptions
+
+    mission = nominal.paper_flight_mission(
+        args.cant1, args.cant2, args.phi1, args.theta1, args.phi2, args.theta2
+    )
+    options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
+    start = time.perf_counter()
+    flight = nominal.fly(mission, options)
+    elapsed = time.perf_counter() - start
+    summary = nominal.summarise(mission, flight)
+    summary["solver"].update(name=args.solver, rtol=args.rtol, wall_time_s=elapsed)
+    if args.json:
+        json.dump(summary, sys.stdout)
+        sys.stdout.write("\n")
+        return 0 if summary["solver"]["status"] == "success" else 1
+    flight.check()
+    from .plots import plot_flight
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    label = (
+        f"δ1 {args.cant1:g}°, δ2 {args.cant2:g}°, φ1 {args.phi1:g}°, θ1 {args.theta1:g}°, "
+        f"φ2 {args.phi2:g}°, θ2 {args.theta2:g}°"
+    )
+    png = plot_flight({label: flight}, out / "flight.png", title="rocketjax fly: paper rocket")
+    r = summary["release"]
+    print(f"paper rocket, {label}")
+    print(f"{'event':<22} {'t (s)':>7} {'speed (m/s)':>12} {'Mach':>6} {'altitude (m)':>13}")
+    for e in summary["events"]:
+        print(
+            f"{e['name']:<22} {e['t_s']:7.2f} {e['speed_m_s']:12.1f} {e['mach']:6.2f} "
+            f"{e['altitude_m']:13.1f}"
+        )
+    print(
+        f"release at {r['t_s']:.1f} s: x_G {r['x_m'] / 1e3:.3f} km, y_G {r['y_m'] / 1e3:.3f} km, "
+        f"altitude {r['altitude_m'] / 1e3:.3f} km"
+    )
+    spins = ", ".join(f"{k} {v:.2f} rad/s" for k, v in summary["max_spin_rad_s"].items())
+    print(f"max |spin|: {spins}")
+    print(
+        f"solver {args.solver} rtol {args.rtol:g}: {summary['solver']['steps']} steps, "
+        f"{elapsed:.2f} s (compile included); plots: {png}"
+    )
+    return 0
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rocketjax",
@@ -75,6 +125,28 @@ def build_parser() -> argparse.ArgumentParser:
     validate.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
     validate.add_argument("--rtol", type=float, default=1e-10, help="rtol = atol of the solver")
     validate.set_defaults(handler=_validate)
+
+    fly = commands.add_parser("fly", help="fly the paper rocket with the panel-method tables")
+    for name, help_text in [
+        ("cant1", "stage-1 fin cant"),
+        ("cant2", "stage-2 fin cant"),
+        ("phi1", "stage-1 thrust misalignment"),
+        ("theta1", "stage-1 misalignment azimuth"),
+        ("phi2", "stage-2 thrust misalignment"),
+        ("theta2", "stage-2 misalignment azimuth"),
+    ]:
+        fly.add_argument(
+            f"--{name}",
+            type=float,
+            default=0.0,
+            metavar="DEG",
+            help=f"{help_text}, degrees (default 0)",
+        )
+    fly.add_argument("--json", action="store_true", help="print one JSON object")
+    fly.add_argument("--out", default="out", help="folder for the PNG plots (default ./out)")
+    fly.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
+    fly.add_argument("--rtol", type=float, default=1e-8, help="rtol = atol of the solver")
+    fly.set_defaults(handler=_fly)
     return parser
 
 

@@ -198,8 +198,26 @@ def paper_timeline() -> Timeline:
     )
 
 
-def paper_mission(rocket=None, aero=None) -> Mission:
-    """The paper's flight: 85 deg launch toward +x_G, 18 s coast, release at 100 s."""
+def paper_aero():
+    """The shipped aerodynamic tables of the paper rocket (full stack, stage 2 alone), built by
+    ``python -m rocketjax_panel build-paper`` (see ``rocketjax/data``)."""
+    from importlib import resources
+
+    from .aero import load_aero_table
+
+    data = resources.files("rocketjax") / "data"
+    return tuple(
+        load_aero_table(data / name) for name in ("paper_full_stack.npz", "paper_stage2.npz")
+    )
+
+
+def paper_mission(rocket=None, aero="paper") -> Mission:
+    """The paper's flight: 85 deg launch toward +x_G, 18 s coast, release at 100 s, with the
+    shipped panel-method tables (``aero="paper"``), given tables, or none (``aero=None``)."""
+    if isinstance(aero, str):
+        if aero != "paper":
+            raise ValueError(f"aero = {aero!r}; allowed: 'paper', None or a tuple of AeroTable")
+        aero = paper_aero()
     return Mission(
         rocket=paper_rocket() if rocket is None else rocket,
         timeline=paper_timeline(),

@@ -1,0 +1,115 @@
+"""A single flight of the paper rocket and its summary (what ``rocketjax fly`` prints)."""
+
+import math
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from . import paper
+from .flight import Flight, SolverOptions, simulate
+from .mission import Mission
+
+
+#: Output sampling of ``fly``: every 0.01 s in the burns (spin maxima), 0.1 s elsewhere.
+def flight_times(mission: Mission):
+    phases = mission.phases()
+    pieces = []
+    for phase in phases:
+        t0, t1 = float(phase.t0), float(phase.t1)
+        if t1 <= t0:
+            continue
+        step = 0.01 if phase.motor_state == "burning" else 0.1
+        pieces.append(np.linspace(t0, t1, max(2, int(round((t1 - t0) / step)) + 1)))
+    return np.unique(np.concatenate(pieces))
+
+
+def paper_flight_mission(
+    cant1_deg=0.0,
+    cant2_deg=0.0,
+    phi1_deg=0.0,
+    theta1_deg=0.0,
+    phi2_deg=0.0,
+    theta2_deg=0.0,
+    aero="paper",
+) -> Mission:
+    rocket = paper.paper_rocket(math.radians(cant1_deg), math.radians(cant2_deg))
+    rocket = rocket.with_misalignment(0, math.radians(phi1_deg), math.radians(theta1_deg))
+    rocket = rocket.with_misalignment(1, math.radians(phi2_deg), math.radians(theta2_deg))
+    return paper.paper_mission(rocket, aero)
+
+
+def fly(mission: Mission, options: SolverOptions | None = None, ts=None) -> Flight:
+    ts = flight_times(mission) if ts is None else ts
+    options = SolverOptions(rtol=1e-8, atol=1e-8) if options is None else options
+    return jax.jit(lambda m: simulate(m, ts, options))(mission)
+
+
+def summarise(mission: Mission, flight: Flight) -> dict:
+    """The JSON summary of ``rocketjax fly``."""
+    ts = np.asarray(flight.ts)
+    phases = mission.phases()
+
+    def at(t, name):
+        i = int(np.argmin(np.abs(ts - t)))
+        return {
+            "name": name,
+            "t_s": float(ts[i]),
+            "speed_m_s": float(flight.speed[i]),
+            "mach": float(flight.mach[i]),
+            "altitude_m": float(flight.altitude[i]),
+        }
+
+    events = [at(0.0, "stage 1 ignition")]
+    max_spin = {}
+    burn_index = 0
+    for phase in phases:
+        t0, t1 = float(phase.t0), float(phase.t1)
+        if phase.motor_state == "burning":
+            burn_index += 1
+            in_burn = (ts >= t0 - 1e-9) & (ts <= t1 + 1e-9)
+            max_spin[f"burn{burn_index}"] = float(
+                np.max(np.abs(np.asarray(flight.omega_b[in_burn, 0])))
+            )
+            if burn_index > 1:
+                events.append(at(t0, f"stage {burn_index} ignition"))
+            events.append(at(t1 - 1e-9, f"stage {burn_index} burnout"))
+        elif phase.name.endswith("(attached)"):
+            events.append(at(t1, f"stage {phase.configuration + 1} separation"))
+    events.append(at(float(ts[-1]), "release"))
+    i = -1
+    release = {
+        "t_s": float(ts[i]),
+        "x_m": float(flight.position_G[i, 0]),
+        "y_m": float(flight.position_G[i, 1]),
+        "altitude_m": float(flight.altitude[i]),
+    }
+    success = bool(np.all(np.asarray(flight.phase_success)))
+    solver = {
+        "status": "success" if success else "failed",
+        "phases": [
+            {"name": n, "success": bool(s), "steps": int(k)}
+            for n, s, k in zip(
+                flight.phase_names,
+                np.asarray(flight.phase_success),
+                np.asarray(flight.phase_steps),
+                strict=True,
+            )
+        ],
+        "steps": int(np.sum(np.asarray(flight.phase_steps))),
+    }
+    return {"release": release, "max_spin_rad_s": max_spin, "events": events, "solver": solver}
+
+
+def velocity_deflection(flight: Flight):
+    """Angle (rad) of the velocity vector out of the x_G-z_G plane (the paper's Fig. 21)."""
+    v = np.asarray(flight.velocity_G)
+    return np.arctan2(v[:, 1], np.hypot(v[:, 0], v[:, 2]))
+
+
+def body_axis_deflection(flight: Flight):
+    """Angle (rad) of the body axis out of the x_G-z_G plane (the paper's Fig. 22)."""
+    from .quaternion import to_matrix
+
+    x_axis = np.asarray(to_matrix(jnp.asarray(flight.quaternion)))[:, :, 0]
+    return np.arctan2(x_axis[:, 1], np.hypot(x_axis[:, 0], x_axis[:, 2]))
