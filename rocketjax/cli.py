@@ -8,6 +8,17 @@ import time
 import numpy as np
 
 
+def _use_all_cores():
+    """One JAX CPU device per core, so batched work is spread over all of them (must run before
+    JAX starts its backend; a user's own XLA_FLAGS device count wins)."""
+    import os
+
+    import jax
+
+    if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
+        jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
+
+
 def _validate(args) -> int:
     import jax
 
@@ -112,6 +123,125 @@ def _fly(args) -> int:
     return 0
 
 
+def _degrees_list(text):
+    try:
+        return [float(v) for v in text.split(",") if v.strip()]
+    except ValueError as error:
+        raise argparse.ArgumentTypeError(f"expected comma-separated degrees, got {text!r}") from (
+            error
+        )
+
+
+def _batch_options(args):
+    from .batch import BatchOptions
+    from .flight import SolverOptions
+
+    return BatchOptions(
+        solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
+        progress=not args.json,
+    )
+
+
+def _dispersion(args) -> int:
+    from pathlib import Path
+
+    from . import paper
+    from .study import run_dispersion
+
+    mission = paper.paper_mission()
+    start = time.perf_counter()
+    outputs, cells = run_dispersion(
+        mission,
+        [[args.cant1, args.cant2]],
+        args.draws,
+        args.seed,
+        args.misaligned,
+        options=_batch_options(args),
+    )
+    elapsed = time.perf_counter() - start
+    result = cells[0]
+    if args.json:
+        json.dump(result, sys.stdout)
+        sys.stdout.write("\n")
+        return 0
+    from .plots import plot_release_points
+
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    label = f"δ1 {args.cant1:g}°, δ2 {args.cant2:g}°, misaligned: {args.misaligned}"
+    png = plot_release_points({label: (outputs, 0)}, out / "dispersion.png")
+    e = result["ellipse"]
+    print(
+        f"paper rocket, {label}: {result['n']} draws (seed {args.seed}), {result['failed']} failed"
+    )
+    print(
+        f"95 % ellipse: area {e['area_km2']:.2f} km², centre ({e['center_m'][0] / 1e3:.3f}, "
+        f"{e['center_m'][1] / 1e3:.3f}) km, semi-axes {e['semi_axes_m'][0] / 1e3:.3f} x "
+        f"{e['semi_axes_m'][1] / 1e3:.3f} km at {e['angle_deg']:.1f}°"
+    )
+    print(
+        f"mean release altitude {result['release_mean_altitude_m'] / 1e3:.3f} km; mean max "
+        f"spin {result['max_spin_rad_s']['burn1']:.2f} / "
+        f"{result['max_spin_rad_s']['burn2']:.2f} rad/s (burn 1 / burn 2)"
+    )
+    print(f"{elapsed:.1f} s (compile included); plot: {png}")
+    return 0
+
+
+def _sweep(args) -> int:
+    import itertools
+
+    from . import paper
+    from .study import run_dispersion
+
+    grid = list(itertools.product(args.cant1, args.cant2))
+    start = time.perf_counter()
+    _, cells = run_dispersion(
+        paper.paper_mission(), grid, args.draws, args.seed, options=_batch_options(args)
+    )
+    elapsed = time.perf_counter() - start
+    rows = [
+        dict(cell, cant1_deg=c1, cant2_deg=c2) for (c1, c2), cell in zip(grid, cells, strict=True)
+    ]
+    if args.json:
+        json.dump(
+            {
+                "draws": args.draws,
+                "seed": args.seed,
+                "cant1_deg": args.cant1,
+                "cant2_deg": args.cant2,
+                "cells": rows,
+                "wall_time_s": elapsed,
+            },
+            sys.stdout,
+        )
+        sys.stdout.write("\n")
+        return 0
+    reference = rows[0]["ellipse"]["area_km2"]
+    print(f"{len(grid)} cells x {args.draws} draws in one batched call: {elapsed:.1f} s")
+    print(
+        f"{'δ1 (°)':>7} {'δ2 (°)':>7} {'area km²':>9} {'norm.':>6} {'alt. km':>8} "
+        f"{'ω1 rad/s':>9} {'ω2 rad/s':>9} {'failed':>6}"
+    )
+    for row in rows:
+        print(
+            f"{row['cant1_deg']:7.2f} {row['cant2_deg']:7.2f} "
+            f"{row['ellipse']['area_km2']:9.2f} {row['ellipse']['area_km2'] / reference:6.3f} "
+            f"{row['release_mean_altitude_m'] / 1e3:8.3f} "
+            f"{row['max_spin_rad_s']['burn1']:9.2f} {row['max_spin_rad_s']['burn2']:9.2f} "
+            f"{row['failed']:6d}"
+        )
+    return 0
+
+
+def _add_batch_arguments(parser):
+    parser.add_argument("--draws", type=int, default=100, help="Monte Carlo draws (default 100)")
+    parser.add_argument("--seed", type=int, default=0, help="jax.random seed (default 0)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
+    parser.add_argument("--rtol", type=float, default=1e-6, help="rtol = atol (default 1e-6)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="rocketjax",
@@ -147,11 +277,45 @@ def build_parser() -> argparse.ArgumentParser:
     fly.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
     fly.add_argument("--rtol", type=float, default=1e-8, help="rtol = atol of the solver")
     fly.set_defaults(handler=_fly)
+
+    disp = commands.add_parser("dispersion", help="Monte Carlo dispersion of one cant cell")
+    _add_batch_arguments(disp)
+    disp.add_argument("--cant1", type=float, default=0.0, metavar="DEG")
+    disp.add_argument("--cant2", type=float, default=0.0, metavar="DEG")
+    disp.add_argument(
+        "--misaligned",
+        default="both",
+        choices=["both", "1", "2"],
+        help="which stages' thrust is misaligned",
+    )
+    disp.add_argument("--out", default="out", help="folder for the PNG (default ./out)")
+    disp.set_defaults(handler=_dispersion)
+
+    paper_grid = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
+    sweep = commands.add_parser("sweep", help="dispersion over a cant grid in one batched call")
+    _add_batch_arguments(sweep)
+    sweep.add_argument(
+        "--cant1",
+        type=_degrees_list,
+        default=paper_grid,
+        metavar="LIST",
+        help="comma-separated stage-1 cants, degrees (default 0,0.1,...,0.5)",
+    )
+    sweep.add_argument(
+        "--cant2",
+        type=_degrees_list,
+        default=paper_grid,
+        metavar="LIST",
+        help="comma-separated stage-2 cants, degrees (default 0,0.1,...,0.5)",
+    )
+    sweep.set_defaults(handler=_sweep)
     return parser
 
 
 def main(argv=None) -> int:
     args = build_parser().parse_args(argv)
+    if args.command in ("dispersion", "sweep", "reproduce"):
+        _use_all_cores()
     return args.handler(args)
 
 

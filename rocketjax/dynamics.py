@@ -34,6 +34,7 @@ an optional ``ExternalLoad``. Attitude kinematics: ``quaternion.kinematics``.
 """
 
 import jax.numpy as jnp
+import numpy as np
 
 from . import quaternion
 from .aero import aero_loads
@@ -42,7 +43,7 @@ from .gravity import gravity_acceleration
 from .mass import MassProperties
 from .mission import Mission, PhaseSpec
 
-X_AXIS = jnp.array([1.0, 0.0, 0.0])
+X_AXIS = np.array([1.0, 0.0, 0.0])
 
 
 def axis_point(station):

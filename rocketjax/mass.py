@@ -7,9 +7,10 @@ the two transverse inertias only. Inertia tensors are in body axes (kg m^2).
 
 import equinox as eqx
 import jax.numpy as jnp
+import numpy as np
 from jaxtyping import Array, Float
 
-_TRANSVERSE = jnp.diag(jnp.array([0.0, 1.0, 1.0]))
+_TRANSVERSE = np.diag([0.0, 1.0, 1.0])
 
 
 class MassProperties(eqx.Module):

@@ -87,7 +87,7 @@ class Mission(eqx.Module):
 
     rocket: Rocket
     timeline: Timeline
-    launch: Launch = Launch()
+    launch: Launch = eqx.field(default_factory=Launch)
     aero: tuple | None = None
     external_load: ExternalLoad | None = None
 

@@ -30,3 +30,29 @@ def plot_flight(flights: dict, path, title="paper rocket"):
     fig.savefig(path, dpi=110)
     plt.close(fig)
     return path
+
+
+def plot_release_points(cases: dict, path, title="payload release points and 95 % ellipses"):
+    """Release points (x_G, y_G) with their 95 % ellipses for ``cases = {label: (outputs,
+    cell)}`` (``batch.TrajectoryOutputs`` and the cell index); writes a PNG."""
+    import jax.numpy as jnp
+
+    from .dispersion import confidence_ellipse, ellipse_outline
+
+    fig, ax = plt.subplots(figsize=(7.5, 6.5), constrained_layout=True)
+    for label, (outputs, cell) in cases.items():
+        ok = np.asarray(outputs.success[cell])
+        points = np.asarray(outputs.release_position[cell, :, :2])[ok] / 1e3
+        ellipse = confidence_ellipse(jnp.asarray(points * 1e3))
+        outline = np.asarray(ellipse_outline(ellipse)) / 1e3
+        line = ax.plot(
+            outline[:, 0], outline[:, 1], label=f"{label}: {float(ellipse.area) / 1e6:.1f} km²"
+        )[0]
+        ax.scatter(points[:, 0], points[:, 1], s=8, color=line.get_color(), alpha=0.6)
+    ax.set(xlabel="x_G downrange (km)", ylabel="y_G lateral (km)", title=title)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
