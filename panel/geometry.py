@@ -30,6 +30,7 @@ __all__ = [
     "Configuration",
     "PanelMesh",
     "build_mesh",
+    "lateral_stations",
 ]
 
 
@@ -95,7 +96,9 @@ class Transition:
 
     def radius(self, x):
         x = np.clip(np.asarray(x, float), 0.0, self.length)
-        return 0.5 * (self.fore_diameter + (self.aft_diameter - self.fore_diameter) * x / self.length)
+        return 0.5 * (
+            self.fore_diameter + (self.aft_diameter - self.fore_diameter) * x / self.length
+        )
 
 
 @dataclass(frozen=True)
@@ -175,8 +178,8 @@ class Configuration:
 
     def radius(self, X):
         """Body radius R(X) (m) at stations ``X`` (m aft of the nose tip)."""
-        X = np.asarray(X, float)
         st = self.section_stations
+        X = np.clip(np.asarray(X, float), 0.0, st[-1])  # round-off at the ends
         out = np.zeros_like(X)
         for k, sec in enumerate(self.sections):
             m = (X >= st[k]) & (X <= st[k + 1])
@@ -303,12 +306,12 @@ class PanelMesh:
         return xm, s
 
 
-def _grid(xle_in, xte_in, s_in, xle_out, xte_out, s_out, nc, ns, kind):
-    """Split one trapezoid (inboard edge at s_in, outboard at s_out > s_in) into nc x ns panels
-    at equal fractions of the local chord and of the span."""
-    u = np.linspace(0.0, 1.0, ns + 1)
+def _grid(xle_in, xte_in, s_in, xle_out, xte_out, s_out, nc, s_cuts, kind):
+    """Split one trapezoid (inboard edge at s_in, outboard at s_out > s_in) into panels at
+    equal fractions of the local chord (nc) and at the lateral stations ``s_cuts``."""
+    s = np.asarray(s_cuts, float)
+    u = (s - s_in) / (s_out - s_in)
     v = np.linspace(0.0, 1.0, nc + 1)
-    s = s_in + u * (s_out - s_in)
     xle = xle_in + u * (xle_out - xle_in)
     xte = xte_in + u * (xte_out - xte_in)
     X = xle[:, None] + v[None, :] * (xte - xle)[:, None]  # (ns+1, nc+1)
@@ -325,22 +328,50 @@ def _grid(xle_in, xte_in, s_in, xle_out, xte_out, s_out, nc, ns, kind):
     )
 
 
-def build_mesh(config: Configuration, panel_density: float = 1.0) -> PanelMesh:
+def lateral_stations(config: Configuration, panel_density: float = 1.0) -> np.ndarray:
+    """Lateral strip boundaries (m) shared by every component of a mean plane (right half).
+
+    All panels of a plane are cut at the same stations, so that the trailing-edge lines of
+    forward panels (fins ahead of other fins or of the flare) coincide with side edges of the
+    panels behind them: no control point then lies close to an upstream wake line (the
+    classical tandem-surface alignment rule; without it the tangency system is ill
+    conditioned). Between the geometric break points (axis, body radii, fin roots and tips)
+    there are about ``(b - a) / (s_max / (10 * panel_density))`` strips (at least 2),
+    cosine-spaced.
+    """
+    ess = {0.0} | {0.5 * s.aft_diameter for s in config.sections}
+    for _, f in config.active_fin_sets:
+        r = config.fin_root_radius(f)
+        ess |= {r, r + f.span}
+    ess = np.array(sorted(ess))
+    ds = ess[-1] / (10.0 * panel_density)
+    out = [0.0]
+    for a, b in zip(ess[:-1], ess[1:], strict=True):
+        n = max(2, round((b - a) / ds))
+        # cosine spacing: strips cluster toward the ends of each interval (fin tips, fin-body
+        # junctions, axis), the standard cure for the first-order lateral convergence of
+        # equal strips at edges where the span loading is singular
+        out.extend(list(a + (b - a) * 0.5 * (1.0 - np.cos(np.pi * np.arange(1, n + 1) / n))))
+    return np.array(out)
+
+
+def build_mesh(
+    config: Configuration, panel_density: float = 1.0, lateral_density: float | None = None
+) -> PanelMesh:
     """Cruciform-plane mesh of ``config`` (one plane; the other plane is identical).
 
-    ``panel_density`` scales the panel counts in both directions (1.0 = table default,
-    about 700 panels per plane for the paper's full stack).
+    ``panel_density`` scales the panel counts in both directions (1.0 = coarse; the shipped
+    tables use 2.0); ``lateral_density`` (default: the same) overrides the lateral direction.
     """
     dens = float(panel_density)
+    cuts = lateral_stations(config, dens if lateral_density is None else float(lateral_density))
     parts = []
-    fins = config.active_fin_sets
-    # fin panels
     fin_breaks = []
-    for k, f in fins:
+    for k, f in config.active_fin_sets:
         r = config.fin_root_radius(f)
-        ns = max(2, round(6 * dens))
         nc = max(2, round(6 * dens))
         x_tip = f.leading_edge_station + f.span * math.tan(f.leading_edge_sweep)
+        sc = cuts[(cuts >= r - 1e-12) & (cuts <= r + f.span + 1e-12)]
         parts.append(
             _grid(
                 f.leading_edge_station,
@@ -350,37 +381,36 @@ def build_mesh(config: Configuration, panel_density: float = 1.0) -> PanelMesh:
                 x_tip + f.tip_chord,
                 r + f.span,
                 nc,
-                ns,
+                sc,
                 k,
             )
         )
         fin_breaks.append((f.leading_edge_station, f.trailing_edge_station_root, nc))
-    # body strips
-    radii = sorted({0.0} | {0.5 * s.aft_diameter for s in config.sections})
+    # body strips between the lateral stations up to the largest body radius
+    r_max = 0.5 * config.max_diameter
+    radii = sorted({0.5 * s.aft_diameter for s in config.sections})
     breaks = sorted(
         set(np.round(config.section_stations, 12))
         | {round(b, 12) for a, b2, _ in fin_breaks for b in (a, b2)}
     )
     h_body = config.max_diameter / (2.5 * dens)  # target chordwise panel length on the body
-    for ra, rb in zip(radii[:-1], radii[1:], strict=True):
-        nsb = max(2, round(3 * dens * (rb - ra) / radii[-1] * (len(radii) - 1)))
-        s_edges = ra + (rb - ra) * np.linspace(0.0, 1.0, nsb + 1)
-        # the band's inner edge starts where the body first EXCEEDS r_a (e.g. the flare, not
-        # the nose shoulder that merely reaches r_a)
-        xle_edges = config.station_of_radius(s_edges + np.r_[1e-9 * radii[-1], np.zeros(nsb)])
-        for s0, s1, x0, x1 in zip(s_edges[:-1], s_edges[1:], xle_edges[:-1], xle_edges[1:], strict=True):
-            bk = [b for b in breaks if b > x1 + 1e-9]
-            stations = [None] + bk  # None = the swept planform leading edge
-            for a, b in zip(stations[:-1], stations[1:], strict=True):
-                a_in, a_out = (x0, x1) if a is None else (a, a)
-                # align with fin chordwise panels where the segment lies under a fin root
-                nc = None
-                for fa, fb, fnc in fin_breaks:
-                    if a is not None and abs(a - fa) < 1e-9 and abs(b - fb) < 1e-9:
-                        nc = fnc
-                if nc is None:
-                    nc = max(1, math.ceil((b - 0.5 * (a_in + a_out)) / h_body))
-                parts.append(_grid(a_in, b, s0, a_out, b, s1, nc, 1, -1))
+    sb = cuts[cuts <= r_max + 1e-12]
+    for s0, s1 in zip(sb[:-1], sb[1:], strict=True):
+        # a strip whose inner edge is a body radius starts where the body first EXCEEDS it
+        # (e.g. the flare, not the nose shoulder that merely reaches it)
+        eps = 1e-9 * r_max if any(abs(s0 - r) < 1e-12 for r in radii) else 0.0
+        x0, x1 = config.station_of_radius(np.array([s0 + eps, s1]))
+        bk = [b for b in breaks if b > x1 + 1e-9]
+        stations = [None] + bk  # None = the swept planform leading edge
+        for a, b in zip(stations[:-1], stations[1:], strict=True):
+            a_in, a_out = (x0, x1) if a is None else (a, a)
+            nc = None
+            for fa, fb, fnc in fin_breaks:  # align with the fin chordwise panels under a root
+                if a is not None and abs(a - fa) < 1e-9 and abs(b - fb) < 1e-9:
+                    nc = fnc
+            if nc is None:
+                nc = max(1, math.ceil((b - 0.5 * (a_in + a_out)) / h_body))
+            parts.append(_grid(a_in, b, s0, a_out, b, s1, nc, [s0, s1], -1))
     right = {key: np.concatenate([p[key] for p in parts]) for key in parts[0]}
     # mirror to the left half: eta -> -eta swaps the roles of the two side edges
     left = dict(

@@ -26,6 +26,7 @@ Outside the table's Mach range each coefficient is held at its end value.
 import json
 
 import equinox as eqx
+import jax
 import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
@@ -104,12 +105,23 @@ class AeroTable(eqx.Module):
     def interpolate(self, mach):
         """All Mach-dependent coefficients at ``mach`` (dict of arrays), linear, clamped."""
         grid = self.mach
-        index = jnp.clip(jnp.searchsorted(grid, mach) - 1, 0, grid.shape[0] - 2)
-        weight = jnp.clip((mach - grid[index]) / (grid[index + 1] - grid[index]), 0.0, 1.0)
+        n = grid.shape[0]
+        # One index search and one two-row slice of all coefficients stacked side by side
+        # (the stacking is loop-invariant inside a solve, so XLA hoists it).
+        columns = [getattr(self, name).reshape(n, -1) for name in _FIELDS_1D + _FIELDS_PER_FIN_SET]
+        packed = jnp.concatenate(columns, axis=1)
+        index = jnp.clip(jnp.searchsorted(grid, mach, method="compare_all") - 1, 0, n - 2)
+        rows = jax.lax.dynamic_slice_in_dim(packed, index, 2, axis=0)
+        lo, hi = jax.lax.dynamic_slice_in_dim(grid, index, 2)
+        weight = jnp.clip((mach - lo) / (hi - lo), 0.0, 1.0)
+        values = rows[0] * (1.0 - weight) + rows[1] * weight
         out = {}
-        for name in _FIELDS_1D + _FIELDS_PER_FIN_SET:
-            values = getattr(self, name)
-            out[name] = values[index] * (1.0 - weight) + values[index + 1] * weight
+        start = 0
+        for name, column in zip(_FIELDS_1D + _FIELDS_PER_FIN_SET, columns, strict=True):
+            width = column.shape[1]
+            piece = values[start : start + width]
+            out[name] = piece[0] if name in _FIELDS_1D else piece
+            start += width
         return out
 
     def centre_of_pressure(self):
@@ -118,8 +130,6 @@ class AeroTable(eqx.Module):
 
 
 def _is_traced(x):
-    import jax
-
     return isinstance(x, jax.core.Tracer)
 
 

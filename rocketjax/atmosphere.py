@@ -64,6 +64,10 @@ def _layer_bases():
 
 
 LAYER_BASE_TEMPERATURE, LAYER_BASE_PRESSURE = _layer_bases()
+# One row per layer (base altitude, lapse rate, base temperature, base pressure): one gather.
+_LAYER_TABLE = np.stack(
+    [LAYER_BASE_GEOPOTENTIAL, LAYER_LAPSE_RATE, LAYER_BASE_TEMPERATURE, LAYER_BASE_PRESSURE], -1
+)
 
 
 class AtmosphereState(eqx.Module):
@@ -86,11 +90,10 @@ def standard_atmosphere(altitude) -> AtmosphereState:
     altitude = jnp.asarray(altitude)
     h_geo = geopotential_altitude(altitude)
     bases = jnp.asarray(LAYER_BASE_GEOPOTENTIAL)
-    layer = jnp.clip(jnp.searchsorted(bases, h_geo, side="right") - 1, 0, len(bases) - 1)
-    h_base = bases[layer]
-    lapse = jnp.asarray(LAYER_LAPSE_RATE)[layer]
-    t_base = jnp.asarray(LAYER_BASE_TEMPERATURE)[layer]
-    p_base = jnp.asarray(LAYER_BASE_PRESSURE)[layer]
+    layer = jnp.clip(
+        jnp.searchsorted(bases, h_geo, side="right", method="compare_all") - 1, 0, len(bases) - 1
+    )
+    h_base, lapse, t_base, p_base = jnp.moveaxis(jnp.asarray(_LAYER_TABLE)[layer], -1, 0)
     dh = h_geo - h_base
     temperature = t_base + lapse * dh
     isothermal = lapse == 0.0

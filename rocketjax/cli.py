@@ -1,4 +1,4 @@
-"""Command-line interface: ``rocketjax validate``, ``rocketjax fly``."""
+"""Command-line interface: ``rocketjax validate | fly | dispersion | sweep | reproduce``."""
 
 import argparse
 import json
@@ -234,6 +234,13 @@ def _sweep(args) -> int:
     return 0
 
 
+def _reproduce(args) -> int:
+    from .report import reproduce
+
+    reproduce(args.out, quick=args.quick, draws=args.draws, seed=args.seed)
+    return 0
+
+
 def _add_batch_arguments(parser):
     parser.add_argument("--draws", type=int, default=100, help="Monte Carlo draws (default 100)")
     parser.add_argument("--seed", type=int, default=0, help="jax.random seed (default 0)")
@@ -309,6 +316,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="comma-separated stage-2 cants, degrees (default 0,0.1,...,0.5)",
     )
     sweep.set_defaults(handler=_sweep)
+
+    rep = commands.add_parser("reproduce", help="the paper's Sect. 3 study -> Markdown report")
+    rep.add_argument(
+        "--quick", action="store_true", help="reduced run for CI: 20 draws, a 3x3 cant grid"
+    )
+    rep.add_argument("--out", default="out/report", help="output folder (default out/report)")
+    rep.add_argument("--draws", type=int, default=None, help="override the draw count")
+    rep.add_argument("--seed", type=int, default=0)
+    rep.set_defaults(handler=_reproduce)
     return parser
 
 

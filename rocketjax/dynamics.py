@@ -177,7 +177,21 @@ def vector_field(t, y, args):
     )
     accel_nose = rotation @ accel_nose_body + gravity
     q_dot = quaternion.kinematics(y[6:10], omega)
+    if mission.launch_rail:
+        # On the rail: slide along the launch direction only (never backwards), no rotation.
+        rail_start, rail_direction = launch_frame(mission)
+        travelled = jnp.dot(y[0:3] - rail_start, rail_direction)
+        on_rail = travelled < mission.launch.rail_length
+        along = jnp.maximum(jnp.dot(rotation @ accel_centre_body + gravity, rail_direction), 0.0)
+        accel_nose = jnp.where(on_rail, along * rail_direction, accel_nose)
+        omega_dot = jnp.where(on_rail, 0.0, omega_dot)
     return jnp.concatenate([y[3:6], accel_nose, q_dot, omega_dot])
+
+
+def launch_frame(mission: Mission):
+    """Nose-tip position at t = 0 (m, ground frame) and the launch direction (unit vector)."""
+    y0 = initial_state(mission)
+    return y0[0:3], quaternion.to_matrix(y0[6:10])[:, 0]
 
 
 def outputs(t, y, mission: Mission, phase: PhaseSpec):

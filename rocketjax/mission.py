@@ -26,8 +26,12 @@ def _as_1d(value):
 class Launch(eqx.Module):
     """Launch attitude: ``elevation`` above the horizon toward ``azimuth`` (rad, measured from
     +x_G toward +y_G), and the initial ``roll`` (rad). The rocket starts at rest with its centre
-    of mass at the ground-frame origin, body rates ``initial_body_rates`` (rad/s, default 0);
-    no launch rail."""
+    of mass at the ground-frame origin, body rates ``initial_body_rates`` (rad/s, default 0).
+
+    ``rail_length`` (m, default 0: no rail, as in the paper): while the rocket has travelled less
+    than this along the launch direction it slides along the rail, with no rotation and no motion
+    across it (the rail takes the lateral forces and moments). ``rail_length`` is static
+    (changing it recompiles), because it decides whether the rail constraint is in the model."""
 
     elevation: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=math.radians(85.0))
     azimuth: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0)
@@ -35,6 +39,7 @@ class Launch(eqx.Module):
     initial_body_rates: Float[Array, "3"] = eqx.field(
         converter=lambda v: jnp.asarray(v, dtype=float), default=(0.0, 0.0, 0.0)
     )
+    rail_length: float = eqx.field(static=True, default=0.0)
 
     def __check_init__(self):
         check_range(
@@ -48,6 +53,10 @@ class Launch(eqx.Module):
                 "expected (3,)"
             )
         check_range("Launch", "initial_body_rates", self.initial_body_rates, unit="rad/s")
+        if not 0.0 <= float(self.rail_length) <= 100.0:
+            raise ValueError(
+                f"Launch.rail_length = {self.rail_length} m is outside the allowed range [0, 100] m"
+            )
 
 
 class Timeline(eqx.Module):
@@ -121,6 +130,11 @@ class Mission(eqx.Module):
                 f"Timeline.release_time = {float(release)} s must be >= the last burnout at "
                 f"{float(last_burnout)} s"
             )
+
+    @property
+    def launch_rail(self) -> bool:
+        """Whether the flight starts on a launch rail (static)."""
+        return self.launch.rail_length > 0.0
 
     def phases(self) -> list[PhaseSpec]:
         """The integration phases in order (static structure, traced times)."""

@@ -50,6 +50,9 @@ PAYLOAD_MASS = 12.0
 IGNITION_DELAY = 18.0
 RELEASE_TIME = 100.0
 LAUNCH_ELEVATION = math.radians(85.0)
+#: Reference area (stage-2 cross-section, m^2) and length (its radius, m) of Sect. 2.2.
+PAPER_REFERENCE_AREA = math.pi * 0.12**2 / 4
+PAPER_REFERENCE_LENGTH = 0.06
 
 
 def _solid_cylinder(mass, fore, aft, radius):
@@ -119,9 +122,13 @@ def _structure(components):
     return combine([c for _, c in components])
 
 
-def paper_rocket(cant1=0.0, cant2=0.0, stage2_reading="propellant") -> Rocket:
+def paper_rocket(
+    cant1=0.0, cant2=0.0, stage2_reading="propellant", stage1_fin_scale=1.0
+) -> Rocket:
     """The paper's rocket. ``cant1``/``cant2`` in rad. ``stage2_reading``: "propellant"
-    (14.7 kg of propellant, the default) or "dry" (14.7 kg dry mass, 22.3 kg propellant)."""
+    (14.7 kg of propellant, the default) or "dry" (14.7 kg dry mass, 22.3 kg propellant).
+    ``stage1_fin_scale`` scales the stage-1 fins' span and chords about their trailing edge
+    (the fin-size study of Sect. 3.2.4: 0.75 and 1.25); the mass model is left unchanged."""
     if stage2_reading not in ("propellant", "dry"):
         raise ValueError(f"stage2_reading = {stage2_reading!r}; allowed: 'propellant', 'dry'")
     components = paper_mass_components()
@@ -166,7 +173,18 @@ def paper_rocket(cant1=0.0, cant2=0.0, stage2_reading="propellant") -> Rocket:
             nozzle_exit_diameter=0.14,
         ),
         sections=(Transition(0.2, 0.12, 0.235), Cylinder(0.8, 0.235)),
-        fin_sets=(FinSet(4, 0.22, 0.25, 0.15, math.radians(24.4), 3.75, 0.006, cant1),),
+        fin_sets=(
+            FinSet(
+                4,
+                0.22 * stage1_fin_scale,
+                0.25 * stage1_fin_scale,
+                0.15 * stage1_fin_scale,
+                math.radians(24.4),
+                4.0 - 0.25 * stage1_fin_scale,
+                0.006,
+                cant1,
+            ),
+        ),
         name="stage 1",
     )
     stage2 = Stage(

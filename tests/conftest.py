@@ -1,5 +1,8 @@
 """Shared fixtures. Importing rocketjax enables float64."""
 
+import os
+from pathlib import Path
+
 import jax
 import jax.numpy as jnp
 import numpy as np
@@ -39,3 +42,14 @@ def synthetic_table(n_fin_sets=2, reference_station=2.5, scale=1.0, base=0.2):
 @pytest.fixture(scope="session")
 def synthetic_aero():
     return (synthetic_table(reference_station=2.8), synthetic_table(reference_station=1.7))
+
+
+def reference_file(name) -> Path:
+    """A file of the shared reference data (``../shared/reference`` beside the checkout)."""
+    root = Path(__file__).resolve().parents[1]
+    for base in (root.parent / "shared" / "reference", Path("/work/shared/reference")):
+        if (base / name).is_file():
+            return base / name
+    if os.environ.get("CI"):
+        raise FileNotFoundError(f"reference data {name} not found beside the checkout")
+    pytest.skip(f"reference data {name} not available")

@@ -1,0 +1,183 @@
+r"""Semi-empirical zero-lift drag terms (all coefficients on ``reference_area``).
+
+* **Skin friction**, Fleeman's formula in SI form (Fleeman, *Tactical Missile Design*; the paper's
+  Eq. for :math:`C_{x0}^f`): :math:`C_{x0}^f = 0.053\,(l/d)\,(14.6\,M/(q\,l))^{0.2}` with ``q`` in
+  Pa and ``l`` in m (14.6 = 47.88 Pa/psf / 3.281 ft/m converts Fleeman's psf/ft form). Fleeman's
+  ``l/d`` stands for the wetted-to-reference area ratio of a cylinder,
+  :math:`S_{wet}/S_{ref} = 4\,l/d`; for a stack with two diameters and fins we use
+  :math:`(l/d)_{eff} = S_{wet}/(4 S_{ref})`, with :math:`S_{wet}` = body lateral area + both
+  faces of every exposed fin, and ``l`` = total body length. The table stores
+  ``friction_factor`` :math:`= 0.053\cdot 14.6^{0.2} S_{wet}/(4 S_{ref})` and
+  ``friction_length`` = ``l`` so that :math:`C_{x0}^f = f\,(M/(q\,l))^{0.2}`.
+* **Base drag** (motor off): :math:`C_{x0}^b = k_{base}(M)\,S_{base}/S_{ref}` (paper Eq. for
+  :math:`C_{x0}^b`), with :math:`k_{base} = -C_{p,base}` from Hoerner, *Fluid-Dynamic Drag* (1965)
+  Ch. XVI Fig. 2, upper envelope for cylindrical projectiles, as eye-read in the public
+  transcription quoted in ``/work/shared/reference/base_drag_power_off.csv`` (rows
+  ``Hoerner1965_Ch16_Fig2_upper_envelope``; the table is copied below so the package has no
+  runtime dependency on that folder). Held constant outside 0.3-5.0.
+* **Pressure (wave/forebody) drag** of the body: the body of revolution is replaced by axial
+  line sources of slender-body strength :math:`q = V\,dA/dX` (piecewise linear on a fine grid);
+  the surface pressure is the second-order rule of the Woodward/USSAERO codes,
+  :math:`C_p = -2u - (1 - M^2)u^2 - v_r^2` (velocities over :math:`V`, :math:`v_r = dR/dX`; it
+  reproduces the exact 10-degree-cone pressure better than the linear rule: 0.098 vs 0.088 at
+  M 2 against about 0.105 from the cone tables) and
+  :math:`C_{x0}^p = \frac{1}{S_{ref}}\int C_p\,\frac{dA}{dX}\,dX` over the nose and flare.
+* **Fin thickness**: each fin is taken as a sharp-leading-edge wedge whose thickness grows to
+  ``thickness`` at the trailing edge (the "flat fin with sharp LE" of both geometries).
+  Supersonic Ackeret wave drag per unit span :math:`t^2/(\beta c)`; the blunt trailing edge
+  carries base pressure :math:`k_{base}(M)\,t\,b` per fin (always, motor on or off).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from .geometry import Configuration
+from .singularities import line_source_u
+
+__all__ = [
+    "HOERNER_BASE_MACH",
+    "HOERNER_BASE_K",
+    "base_pressure_coefficient",
+    "friction_factor",
+    "body_pressure_drag",
+    "fin_pressure_drag",
+]
+
+#: Hoerner (1965) Ch. XVI Fig. 2 upper envelope, -Cp_base vs Mach (third-party eye read,
+#: +-0.015..0.02), from /work/shared/reference/base_drag_power_off.csv.
+HOERNER_BASE_MACH = np.array(
+    [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0, 4.0, 5.0]
+)
+HOERNER_BASE_K = np.array(
+    [
+        0.125,
+        0.13,
+        0.14,
+        0.15,
+        0.17,
+        0.2,
+        0.26,
+        0.31,
+        0.34,
+        0.32,
+        0.3,
+        0.28,
+        0.25,
+        0.18,
+        0.115,
+        0.08,
+        0.06,
+    ]
+)
+FLEEMAN_UNIT_FACTOR = 14.6  # (47.88 Pa/psf) / (3.281 ft/m), the paper's value
+
+
+def base_pressure_coefficient(mach):
+    """k_base = -Cp_base(M) (power off), linear in Mach between the tabulated points."""
+    return np.interp(np.asarray(mach, float), HOERNER_BASE_MACH, HOERNER_BASE_K)
+
+
+def friction_factor(config: Configuration, reference_area: float) -> tuple[float, float]:
+    """(friction_factor, friction_length) such that C_x0^f = f (M/(q l))^0.2 (q Pa, l m)."""
+    ld_eff = config.wetted_area() / (4.0 * reference_area)
+    return 0.053 * FLEEMAN_UNIT_FACTOR**0.2 * ld_eff, config.length
+
+
+def _supersonic_source_drag(config: Configuration, mach: float, reference_area: float, n=500):
+    """Supersonic line sources solved from surface tangency (Woodward's body model).
+
+    Control stations ``X_j`` on the surface; the source nodes are their Mach-line feet
+    ``xi_j = X_j - beta R(X_j)`` (README sect. 4a: "each singularity station is shifted upstream
+    by beta r"), so the system is lower triangular. Source strength ``q`` (over V) is piecewise
+    linear with ``q(0) = 0``; on the surface (exact linear theory, no finite part needed)
+
+        u = -1/(2 pi) sum_k q'_k [acosh((X-xi_k)/(beta R)) - acosh((X-xi_k+1)/(beta R))],
+        v_r = 1/(2 pi R) sum_k q'_k [S(X-xi_k) - S(X-xi_k+1)],  S(t) = sqrt(t^2 - beta^2 R^2),
+
+    (each clipped to the Mach cone) and tangency ``v_r - R' u = R'``. Where ``beta R' >= 1`` (a
+    flare steeper than the Mach angle: shock, outside linear theory) the feet are kept monotonic
+    by clamping, which is documented as approximate.
+    """
+    beta = np.sqrt(mach * mach - 1.0)
+    L = config.length
+    X = L * np.linspace(0.0, 1.0, n + 1) ** 1.5
+    X = np.unique(
+        np.concatenate([X, config.section_stations, config.section_stations[1:-1] + 1e-6])
+    )
+    R = config.radius(X)
+    Rp = config.radius_slope(X)
+    xi = X - beta * R
+    xi = np.maximum.accumulate(xi)
+    xi[1:] = np.maximum(xi[1:], xi[:-1] + 1e-9 * L)
+    Xc, Rc, Rpc = X[1:], R[1:], Rp[1:]
+    br = beta * Rc[:, None]
+    t_a = Xc[:, None] - xi[None, :-1]
+    t_b = Xc[:, None] - xi[None, 1:]
+
+    def S(t):
+        return np.where(t > 0, np.sqrt(np.maximum(t * t - br * br, 0.0)), 0.0)
+
+    def acosh_c(t):
+        return np.arccosh(np.maximum(t / br, 1.0))
+
+    Vm = (S(t_a) - S(t_b)) / (2.0 * np.pi * Rc[:, None])
+    Um = -(acosh_c(t_a) - acosh_c(t_b)) / (2.0 * np.pi)
+    dxi = np.diff(xi)
+    # q' = D q, q = (0, q_1..q_n): D[k, k] = 1/dxi_k (for q_{k+1}), D[k, k-1] = -1/dxi_k
+    nseg = dxi.size
+    D = np.zeros((nseg, nseg))
+    idx = np.arange(nseg)
+    D[idx, idx] = 1.0 / dxi
+    D[idx[1:], idx[1:] - 1] = -1.0 / dxi[1:]
+    Amat = (Vm - Rpc[:, None] * Um) @ D
+    q = np.linalg.solve(Amat, Rpc)
+    u = Um @ (D @ q)
+    vr = Rpc * (1.0 + u)
+    cp = -2.0 * u - (1.0 - mach * mach) * u * u - vr * vr
+    integrand = cp * 2.0 * np.pi * Rc * np.maximum(Rpc, 0.0)
+    return float(np.trapezoid(integrand, Xc) / reference_area)
+
+
+def body_pressure_drag(config: Configuration, mach: float, reference_area: float, n=800) -> float:
+    """Forebody pressure (wave) drag coefficient of the line-source body at ``mach``
+    (linear theory; invalid in the transonic band, where the tables interpolate).
+    Supersonic: sources solved from tangency (:func:`_supersonic_source_drag`); subsonic:
+    slender-body strengths ``q = V dA/dX``."""
+    if mach > 1.0:
+        return _supersonic_source_drag(config, mach, reference_area)
+    L = config.length
+    # nodes clustered toward the nose tip, where the slope changes fastest
+    xi = L * (np.linspace(0.0, 1.0, n + 1) ** 1.5)
+    xi = np.unique(np.concatenate([xi, config.section_stations]))
+    R = config.radius(xi)
+    A = np.pi * R * R
+    dAdx = np.gradient(A, xi)
+    dAdx[0] = 0.0
+    dAdx[-1] = 0.0
+    qprime = np.diff(dAdx) / np.diff(xi)
+    # evaluate at the cell midpoints on the body surface
+    xm = 0.5 * (xi[1:] + xi[:-1])
+    Rm = config.radius(xm)
+    slope = config.radius_slope(xm)
+    mask = slope > 1e-9  # only surfaces facing forward contribute an axial pressure force
+    u = line_source_u(xm[mask], Rm[mask], xi, qprime, mach)
+    cp = -2.0 * u - (1.0 - mach * mach) * u * u - slope[mask] ** 2
+    dA = 2.0 * np.pi * Rm[mask] * slope[mask] * np.diff(xi)[mask]
+    return float(np.sum(cp * dA) / reference_area)
+
+
+def fin_pressure_drag(config: Configuration, mach: float, reference_area: float) -> float:
+    """Fin wedge wave drag (M > 1, Ackeret) plus fin trailing-edge base drag."""
+    tot = 0.0
+    kb = float(base_pressure_coefficient(mach))
+    for _, f in config.active_fin_sets:
+        eta = np.linspace(0.0, f.span, 201)
+        c = f.chord(eta)
+        te_base = kb * f.thickness * f.span
+        wave = 0.0
+        if mach > 1.0:
+            beta = np.sqrt(mach * mach - 1.0)
+            wave = np.trapezoid(f.thickness**2 / (beta * c), eta)
+        tot += f.count * (te_base + wave)
+    return tot / reference_area
