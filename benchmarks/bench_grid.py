@@ -148,15 +148,16 @@ def main():
     results["grid"] = rows
 
     # Cold start in a fresh process: compile included (no persistent cache).
+    cores = os.cpu_count() or 1
     code = (
         "import time; t=time.perf_counter(); import jax; "
-        "jax.config.update('jax_num_cpu_devices', %d); "
+        f"jax.config.update('jax_num_cpu_devices', {cores}); "
         "import sys; sys.argv=['x']; sys.path.insert(0, 'benchmarks'); import bench_grid as b; "
         "from rocketjax import batch, paper; m = paper.paper_mission(); "
-        "c, p, th = b.problem(cells=%r); "
+        f"c, p, th = b.problem(cells={cells!r}); "
         "o = jax.block_until_ready(batch.run_batch(m, c, p, th, b.options('tsit5', 1e-5))); "
         "print(time.perf_counter() - t)"
-    ) % (os.cpu_count() or 1, cells)
+    )
     cold = float(
         subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
         .stdout.strip()

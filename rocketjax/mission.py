@@ -55,7 +55,8 @@ class Launch(eqx.Module):
         check_range("Launch", "initial_body_rates", self.initial_body_rates, unit="rad/s")
         if not 0.0 <= float(self.rail_length) <= 100.0:
             raise ValueError(
-                f"Launch.rail_length = {self.rail_length} m is outside the allowed range [0, 100] m"
+                f"Launch.rail_length = {self.rail_length} m is outside the allowed range "
+                "[0, 100] m"
             )
 
 
