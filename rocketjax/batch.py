@@ -123,6 +123,7 @@ def solve_block(mission: Mission, cant, phi, theta, options: BatchOptions):
             saveat=diffrax.SaveAt(subs=subs),
             stepsize_controller=controller,
             max_steps=solver_options.max_steps,
+            adjoint=solver_options.make_adjoint(),
             throw=False,
         )
         ok = ok & (solution.result == diffrax.RESULTS.successful)

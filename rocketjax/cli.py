@@ -142,6 +142,32 @@ def _batch_options(args):
     )
 
 
+def _area_gradient(args, mission) -> dict:
+    """d(ellipse area)/d(cant) in km²/deg by reverse-mode AD, on the same draws."""
+    import jax
+
+    from .batch import BatchOptions
+    from .gradients import area_and_gradient_per_degree
+    from .sampling import draw, paper_distribution
+
+    if args.misaligned != "both":
+        raise SystemExit("--grad is implemented for --misaligned both")
+    distribution = paper_distribution(mission.rocket.num_stages)
+    draws = draw(jax.random.key(args.seed), args.draws, distribution)
+    options = BatchOptions(
+        solver=_batch_options(args).solver, block_size=min(args.draws, 100), progress=False
+    )
+    area, grad, _ = area_and_gradient_per_degree(
+        mission, [args.cant1, args.cant2], draws, distribution, options
+    )
+    return {
+        "area_km2_per_deg": {"cant1": float(grad[0]), "cant2": float(grad[1])},
+        "area_km2": float(area),
+        "note": "exact derivative of the reported statistic on the same draws, including its "
+        "ripple in the cant angles",
+    }
+
+
 def _dispersion(args) -> int:
     from pathlib import Path
 
@@ -160,6 +186,8 @@ def _dispersion(args) -> int:
     )
     elapsed = time.perf_counter() - start
     result = cells[0]
+    if args.grad:
+        result["grad"] = _area_gradient(args, mission)
     if args.json:
         json.dump(result, sys.stdout)
         sys.stdout.write("\n")
@@ -185,6 +213,12 @@ def _dispersion(args) -> int:
         f"{result['max_spin_rad_s']['burn2']:.2f} rad/s (burn 1 / burn 2)"
     )
     print(f"{elapsed:.1f} s (compile included); plot: {png}")
+    if "grad" in result:
+        g = result["grad"]["area_km2_per_deg"]
+        print(
+            f"d area / d δ1 = {g['cant1']:.2f} km²/deg, d area / d δ2 = {g['cant2']:.2f} km²/deg "
+            "(exact derivative of this statistic, ripple included)"
+        )
     return 0
 
 
@@ -231,6 +265,38 @@ def _sweep(args) -> int:
             f"{row['max_spin_rad_s']['burn1']:9.2f} {row['max_spin_rad_s']['burn2']:9.2f} "
             f"{row['failed']:6d}"
         )
+    return 0
+
+
+def _optimize(args) -> int:
+    from . import paper
+    from .optimize import optimize_cant
+
+    start = [float(v) for v in args.start.split(",")]
+    if len(start) != 2:
+        raise SystemExit(f"--start expects DEG,DEG, got {args.start!r}")
+    log = (lambda *a, **k: print(*a, file=sys.stderr, **k)) if args.json else print
+    result = optimize_cant(
+        paper.paper_mission(),
+        start,
+        (args.max_spin1, args.max_spin2),
+        args.draws,
+        args.seed,
+        args.iterations,
+        args.learning_rate,
+        log=log,
+    )
+    if args.json:
+        json.dump(
+            {k: v for k, v in result.items() if k != "path"} | {"path": result["path"]}, sys.stdout
+        )
+        sys.stdout.write("\n")
+        return 0
+    print(
+        f"best: δ1 {result['cant1_deg']:.4f}°, δ2 {result['cant2_deg']:.4f}°, area "
+        f"{result['area_km2']:.2f} km², max spin {result['max_spin_rad_s']['burn1']:.2f} / "
+        f"{result['max_spin_rad_s']['burn2']:.2f} rad/s (iteration {result['best_iteration']})"
+    )
     return 0
 
 
@@ -296,7 +362,21 @@ def build_parser() -> argparse.ArgumentParser:
         help="which stages' thrust is misaligned",
     )
     disp.add_argument("--out", default="out", help="folder for the PNG (default ./out)")
+    disp.add_argument(
+        "--grad",
+        action="store_true",
+        help="add d(area)/d(cant1, cant2) in km²/deg (reverse-mode AD)",
+    )
     disp.set_defaults(handler=_dispersion)
+
+    opt = commands.add_parser("optimize", help="gradient-based cant tuning under spin limits")
+    _add_batch_arguments(opt)
+    opt.add_argument("--max-spin1", type=float, default=26.0, metavar="RAD_S")
+    opt.add_argument("--max-spin2", type=float, default=26.0, metavar="RAD_S")
+    opt.add_argument("--start", default="0.3,0.05", metavar="DEG,DEG")
+    opt.add_argument("--iterations", type=int, default=30)
+    opt.add_argument("--learning-rate", type=float, default=0.01, metavar="DEG")
+    opt.set_defaults(handler=_optimize)
 
     paper_grid = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
     sweep = commands.add_parser("sweep", help="dispersion over a cant grid in one batched call")

@@ -27,13 +27,16 @@ class SolverOptions(eqx.Module):
     """Integrator choice. ``solver``: "tsit5" (explicit 5(4), the default), "dopri5", "dopri8",
     or "kvaerno5" (stiff ESDIRK, like the paper's GSTIFF; uses an optimistix Newton root finder,
     because diffrax 0.7's default VeryChord fails on this problem). Adaptive PID step control with
-    ``rtol``/``atol`` unless ``fixed_step`` (s) is given. ``max_steps`` is per phase."""
+    ``rtol``/``atol`` unless ``fixed_step`` (s) is given. ``max_steps`` is per phase;
+    ``checkpoints`` sets the reverse-mode checkpoint count per phase (see ``make_adjoint``)."""
 
     solver: str = eqx.field(static=True, default="tsit5")
     rtol: float = eqx.field(static=True, default=1e-8)
     atol: float = eqx.field(static=True, default=1e-8)
     max_steps: int = eqx.field(static=True, default=100_000)
     fixed_step: float | None = eqx.field(static=True, default=None)
+    checkpoints: int | None = eqx.field(static=True, default=None)
+    forward_mode: bool = eqx.field(static=True, default=False)
 
     def __check_init__(self):
         if self.solver not in SOLVERS:
@@ -56,6 +59,15 @@ class SolverOptions(eqx.Module):
             return diffrax.Dopri8()
         newton = optx.Newton(rtol=1e-2 * self.rtol, atol=1e-2 * self.atol)
         return diffrax.Kvaerno5(root_finder=newton)
+
+    def make_adjoint(self):
+        """Reverse-mode adjoint: recursive checkpointing; ``checkpoints`` (per phase) trades
+        memory for recomputation (None: diffrax's default, ~log(max_steps)).
+        ``forward_mode=True`` gives ``diffrax.ForwardMode`` instead, for ``jax.jvp``/``jacfwd``
+        (cheaper than reverse mode for a few parameters such as two cant angles)."""
+        if self.forward_mode:
+            return diffrax.ForwardMode()
+        return diffrax.RecursiveCheckpointAdjoint(checkpoints=self.checkpoints)
 
     def make_controller(self):
         if self.fixed_step is not None:
@@ -163,6 +175,7 @@ def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flig
             saveat=saveat,
             stepsize_controller=controller,
             max_steps=options.max_steps,
+            adjoint=options.make_adjoint(),
             throw=False,
         )
         success = ok & (solution.result == diffrax.RESULTS.successful)

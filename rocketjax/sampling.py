@@ -8,6 +8,11 @@ sigma are taken with the draws held fixed (common random numbers).
 ``stratified_azimuths = K > 0`` replaces the random azimuths by K evenly spaced values for each
 phi draw (theta_j = theta_low + (j + u)(theta_high - theta_low)/K with one random offset u per
 group), which cancels the low harmonics of the roll phase in the dispersion statistics.
+
+``antithetic_upper_stages = True`` pairs every draw with a copy whose upper-stage angles are
+negated (stage 1 unchanged): the stage-1/upper-stage cross terms of the sample covariance then
+cancel exactly, and with them the fast ripple of the area in the upper-stage cant (the upper
+stage's roll angle at its ignition changes by ~2 pi per 0.001 deg of its cant).
 """
 
 import math
@@ -29,6 +34,7 @@ class MisalignmentDistribution(eqx.Module):
     azimuth_low: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=0.0)
     azimuth_high: Float[Array, ""] = eqx.field(converter=jnp.asarray, default=math.pi)
     stratified_azimuths: int = eqx.field(static=True, default=0)
+    antithetic_upper_stages: bool = eqx.field(static=True, default=False)
 
     def __check_init__(self):
         check_nonnegative("MisalignmentDistribution", "angle_std", self.angle_std, "rad")
@@ -66,10 +72,28 @@ class MisalignmentDraws(eqx.Module):
         return self.normal.shape[0]
 
 
+def _without_antithetic(distribution):
+    return MisalignmentDistribution(
+        angle_std=distribution.angle_std,
+        azimuth_low=distribution.azimuth_low,
+        azimuth_high=distribution.azimuth_high,
+        stratified_azimuths=distribution.stratified_azimuths,
+    )
+
+
 def draw(key, num_draws: int, distribution: MisalignmentDistribution) -> MisalignmentDraws:
     """Standardised draws for ``num_draws`` flights (seeded by the ``jax.random`` key)."""
     if num_draws < 2:
         raise ValueError(f"num_draws = {num_draws}; need at least 2 for a covariance")
+    if distribution.antithetic_upper_stages:
+        if num_draws % 2:
+            raise ValueError(f"num_draws = {num_draws}; antithetic pairs need an even number")
+        half = draw(key, num_draws // 2, _without_antithetic(distribution))
+        sign = jnp.ones(distribution.num_stages).at[1:].set(-1.0)
+        return MisalignmentDraws(
+            normal=jnp.concatenate([half.normal, half.normal * sign]),
+            uniform=jnp.concatenate([half.uniform, half.uniform]),
+        )
     s = distribution.num_stages
     k_normal, k_uniform = jax.random.split(key)
     k = distribution.stratified_azimuths
