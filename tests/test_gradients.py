@@ -1,0 +1,79 @@
+"""Gradients of the ellipse area through the batched simulation (issue 5), against central
+finite differences on the same draws, and a physics check on σ_φ.
+
+Fixed steps (Tsit5, dt = 0.01 s) make the discretised statistic a smooth function of the
+parameters, so finite differences are meaningful (adaptive step control is piecewise constant in
+the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of
+~0.001° (the stage-2 roll angle at ignition moves ~2π per 0.001°), so a 1e-3° step would
+average over the ripple instead of differentiating it."""
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rocketjax as rj
+from rocketjax import batch, gradients, paper, sampling
+
+pytestmark = pytest.mark.slow
+
+N_DRAWS = 10
+OPTIONS = batch.BatchOptions(
+    solver=rj.SolverOptions(rtol=1e-6, atol=1e-6, fixed_step=0.01, max_steps=12_000),
+    block_size=N_DRAWS, progress=False)
+
+
+@pytest.fixture(scope="module")
+def setup():
+    mission = paper.paper_mission()
+    distribution = sampling.paper_distribution()
+    draws = sampling.draw(jax.random.key(3), N_DRAWS, distribution)
+
+    def area_km2(cant_deg):
+        return gradients.dispersion_statistics(mission, jnp.radians(cant_deg), draws,
+                                               distribution, OPTIONS)["area"] / 1e6
+
+    return mission, distribution, draws, jax.jit(area_km2), jax.jit(jax.grad(area_km2))
+
+
+@pytest.mark.parametrize("cant", [(0.2, 0.05), (0.5, 0.1)])
+def test_area_gradient_matches_finite_differences(setup, cant):
+    _, _, _, area, grad = setup
+    cant = jnp.asarray(cant)
+    ad = np.asarray(grad(cant))
+    fd = []
+    for k, h in enumerate((1e-3, 1e-5)):
+        e = jnp.zeros(2).at[k].set(h)
+        fd.append(float((area(cant + e) - area(cant - e)) / (2 * h)))
+    print("AD", ad, "FD", fd)
+    # 2 %: the issue's bound; central differences on the fixed-step solve agree to ~1e-4
+    np.testing.assert_allclose(ad, fd, rtol=0.02)
+
+
+def test_gradient_at_zero_cant_is_finite(setup):
+    """At (0, 0) the area is close to a cusp: spinning either way reduces it. AD returns the
+    derivative of the computed statistic there (finite), which the one-sided slopes bracket."""
+    _, _, _, area, grad = setup
+    zero = jnp.zeros(2)
+    ad = np.asarray(grad(zero))
+    assert np.all(np.isfinite(ad))
+    h = 0.02
+    plus = float(area(zero.at[0].set(h)) - area(zero)) / h
+    minus = float(area(zero) - area(zero.at[0].set(-h))) / h
+    print("at (0, 0): AD", ad, "one-sided slopes in δ1", minus, plus)
+    assert plus < 0 < minus  # a cusp (a maximum) in δ1, not a smooth slope
+
+
+def test_area_scales_with_sigma_squared(setup):
+    mission, distribution, draws, _, _ = setup
+    cant = jnp.radians(jnp.array([0.5, 0.1]))
+
+    def area(sigma_deg):
+        dist = sampling.MisalignmentDistribution(angle_std=jnp.radians(sigma_deg) * jnp.ones(2))
+        return gradients.dispersion_statistics(mission, cant, draws, dist, OPTIONS)["area"]
+
+    sigma = 0.1
+    value, derivative = jax.jit(jax.value_and_grad(area))(sigma)
+    # deviations are linear in the misalignment for small angles: area ∝ σ², so
+    # d area / dσ = 2 area / σ (5 %: the nonlinearity of 0.1° misalignments is ~1 %)
+    np.testing.assert_allclose(float(derivative), 2 * float(value) / sigma, rtol=0.05)
