@@ -36,7 +36,10 @@ from .mission import Mission
 class BatchOptions(eqx.Module):
     """Settings of the batched solve (all static)."""
 
-    solver: SolverOptions = SolverOptions(rtol=1e-6, atol=1e-6, max_steps=50_000)
+    # Tsit5 at rtol = atol = 3e-5: the cheapest setting that keeps every release point of the
+    # paper grid within 10 m and each ellipse area within 0.1 % of a tight reference
+    # (benchmarks/RESULTS.md).
+    solver: SolverOptions = SolverOptions(rtol=3e-5, atol=3e-5, max_steps=50_000)
     block_size: int = eqx.field(static=True, default=100)
     spin_samples: int = eqx.field(static=True, default=141)
     max_blocks_per_call: int = eqx.field(static=True, default=64)

@@ -312,7 +312,7 @@ def _add_batch_arguments(parser):
     parser.add_argument("--seed", type=int, default=0, help="jax.random seed (default 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
-    parser.add_argument("--rtol", type=float, default=1e-6, help="rtol = atol (default 1e-6)")
+    parser.add_argument("--rtol", type=float, default=3e-5, help="rtol = atol (default 3e-5)")
 
 
 def build_parser() -> argparse.ArgumentParser:

@@ -17,7 +17,6 @@ import numpy as np
 from . import nominal, paper, paper_results
 from .aero import load_aero_table
 from .batch import BatchOptions
-from .flight import SolverOptions
 from .study import run_dispersion
 
 FIN_SCALES = {"small": 0.75, "original": 1.0, "large": 1.25}
@@ -152,11 +151,7 @@ def reproduce(
     draws = (20 if quick else 100) if draws is None else draws
     grid = [0.0, 0.1, 0.5] if quick else list(paper_results.CANT_GRID_DEG)
     index = [int(round(g * 10)) for g in grid]
-    options = (
-        BatchOptions(solver=SolverOptions(rtol=1e-6, atol=1e-6, max_steps=50_000), progress=False)
-        if options is None
-        else options
-    )
+    options = BatchOptions(progress=False) if options is None else options
     mission = paper.paper_mission()
     from .plots import plot_fin_study, plot_release_points
 

@@ -20,7 +20,9 @@ pytestmark = pytest.mark.slow
 N_DRAWS = 10
 OPTIONS = batch.BatchOptions(
     solver=rj.SolverOptions(rtol=1e-6, atol=1e-6, fixed_step=0.01, max_steps=12_000),
-    block_size=N_DRAWS, progress=False)
+    block_size=N_DRAWS,
+    progress=False,
+)
 
 
 @pytest.fixture(scope="module")
@@ -30,8 +32,12 @@ def setup():
     draws = sampling.draw(jax.random.key(3), N_DRAWS, distribution)
 
     def area_km2(cant_deg):
-        return gradients.dispersion_statistics(mission, jnp.radians(cant_deg), draws,
-                                               distribution, OPTIONS)["area"] / 1e6
+        return (
+            gradients.dispersion_statistics(
+                mission, jnp.radians(cant_deg), draws, distribution, OPTIONS
+            )["area"]
+            / 1e6
+        )
 
     return mission, distribution, draws, jax.jit(area_km2), jax.jit(jax.grad(area_km2))
 

@@ -18,17 +18,23 @@ def _grid_objective(mission, cells_deg):
     distribution = optimize.smooth_distribution()
     draws = sampling.draw(jax.random.key(0), DRAWS, distribution)
     phi, theta = sampling.misalignment_angles(draws, distribution)
-    out = batch.run_batch(mission, jnp.radians(jnp.asarray(cells_deg)), phi, theta,
-                          optimize.default_options(DRAWS))
-    area = np.array([float(confidence_ellipse(out.release_position[c, :, :2]).area) / 1e6
-                     for c in range(len(cells_deg))])
+    out = batch.run_batch(
+        mission, jnp.radians(jnp.asarray(cells_deg)), phi, theta, optimize.default_options(DRAWS)
+    )
+    area = np.array(
+        [
+            float(confidence_ellipse(out.release_position[c, :, :2]).area) / 1e6
+            for c in range(len(cells_deg))
+        ]
+    )
     return area, np.asarray(out.max_spin.mean(axis=1))
 
 
 def test_optimiser_beats_the_paper_grid_and_its_neighbourhood():
     mission = paper.paper_mission()
-    result = optimize.optimize_cant(mission, num_draws=DRAWS, iterations=20,
-                                    learning_rate=0.02, log=lambda *a: None)
+    result = optimize.optimize_cant(
+        mission, num_draws=DRAWS, iterations=20, learning_rate=0.02, log=lambda *a: None
+    )
     spins = result["max_spin_rad_s"]
     assert spins["burn1"] <= LIMITS[0] and spins["burn2"] <= LIMITS[1]
     grid = paper_results.CANT_GRID_DEG
@@ -36,8 +42,16 @@ def test_optimiser_beats_the_paper_grid_and_its_neighbourhood():
     area, spin = _grid_objective(mission, cells)
     feasible = np.all(spin <= np.asarray(LIMITS), axis=1)
     best_cell = area[feasible].min()
-    print("optimum", result["cant1_deg"], result["cant2_deg"], result["area_km2"],
-          "best feasible grid cell", np.asarray(cells)[feasible][area[feasible].argmin()], best_cell)
+    best_at = np.asarray(cells)[feasible][area[feasible].argmin()]
+    print(
+        "optimum",
+        result["cant1_deg"],
+        result["cant2_deg"],
+        result["area_km2"],
+        "best feasible grid cell",
+        best_at,
+        best_cell,
+    )
     # the same objective at the grid cells: the optimum may not be worse (1e-6: float noise)
     assert result["area_km2"] <= best_cell * (1 + 1e-6)
     offsets = np.arange(-2, 3) * 0.01

@@ -112,7 +112,8 @@ def test_single_case_spin_reduces_deflection(single_case):
     strict=True,
     reason=(
         "lateral deflection 10.5 / 8.9 km and velocity deflection 46 / 38° (non-spinning / "
-        "spinning) vs 7.7 / 5.1 km and 27 / 21.5°: the same early unguided phase as the area; with "
+        "spinning) vs 7.7 / 5.1 km and 27 / 21.5°: the same early unguided phase as the area; "
+        "with "
         "a 3 m launch rail we get 6.6 / 5.0 km and 30 / 21°"
     ),
 )
