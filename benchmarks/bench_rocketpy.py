@@ -35,104 +35,61 @@ T_SEP = 2.8  # s, stage-1 burnout = separation
 T_END = 100.0  # s
 
 
-def grain_density(mass, r_out, r_in, length):
-    return mass / (math.pi * (r_out**2 - r_in**2) * length)
+def motor(thrust, burn_time, m_prop, r_out, r_in, length, nozzle):
+    """Constant-thrust single tube grain; all dry mass is carried by the Rocket."""
+    rho = m_prop / (math.pi * (r_out**2 - r_in**2) * length)
+    return SolidMotor(
+        thrust_source=thrust, burn_time=burn_time, dry_mass=0.0, dry_inertia=(0, 0, 0),
+        center_of_dry_mass_position=0.0, nozzle_radius=nozzle, throat_radius=nozzle / 2,
+        grain_number=1, grain_density=rho, grain_outer_radius=r_out,
+        grain_initial_inner_radius=r_in, grain_initial_height=length, grain_separation=0.0,
+        grains_center_of_mass_position=length / 2,  # measured from the nozzle exit
+        coordinate_system_orientation="nozzle_to_combustion_chamber"
+    )  # fmt: skip
+
+
+def rocket(radius, dry_mass, cm, ixx, iyy):
+    """Dry rocket, positions measured from the nose tip, constant drag coefficients."""
+    return Rocket(
+        radius=radius, mass=dry_mass, inertia=(iyy, iyy, ixx), power_off_drag=0.45,
+        power_on_drag=0.35, center_of_mass_without_motor=cm,
+        coordinate_system_orientation="nose_to_tail"
+    )  # fmt: skip
 
 
 def build_stack():
-    """Stage 1 + stage 2 stacked; positions measured from the nose tip."""
-    motor = SolidMotor(
-        thrust_source=19300.0,
-        burn_time=T_SEP,
-        dry_mass=0.0,
-        dry_inertia=(0, 0, 0),
-        center_of_dry_mass_position=0.0,
-        nozzle_radius=0.08,
-        throat_radius=0.04,
-        grain_number=1,
-        grain_density=grain_density(29.0, 0.1125, 0.0644, 0.62),
-        grain_outer_radius=0.1125,
-        grain_initial_inner_radius=0.0644,
-        grain_initial_height=0.62,
-        grain_separation=0.0,
-        grains_center_of_mass_position=0.31,  # above the nozzle
-        coordinate_system_orientation="nozzle_to_combustion_chamber",
-    )
-    rocket = Rocket(
-        radius=0.235 / 2,
-        mass=63.0,
-        inertia=(82.0, 82.0, 0.53),
-        power_off_drag=0.45,
-        power_on_drag=0.35,
-        center_of_mass_without_motor=2.46,
-        coordinate_system_orientation="nose_to_tail",
-    )
-    rocket.add_motor(motor, position=4.0)  # nozzle at the base
-    rocket.add_nose(length=0.5, kind="ogive", position=0.0, base_radius=0.06)
-    rocket.add_tail(
-        top_radius=0.06, bottom_radius=0.235 / 2, length=0.1, position=3.0
-    )  # 0.12 -> 0.235 m shoulder at the interstage
-    rocket.add_trapezoidal_fins(
-        n=4, root_chord=0.25, tip_chord=0.15, span=0.22, position=4.0 - 0.25, sweep_angle=24.4
-    )
-    return rocket
+    """Stage 1 + stage 2 stacked: 4.0 m, 63 kg dry + 29 kg stage-1 propellant = 92 kg."""
+    r = rocket(0.235 / 2, 63.0, 2.46, 0.53, 82.0)
+    r.add_motor(motor(19300.0, T_SEP, 29.0, 0.1125, 0.0644, 0.62, 0.08), position=4.0)
+    r.add_nose(length=0.5, kind="ogive", position=0.0, base_radius=0.06)
+    # 0.12 -> 0.235 m shoulder where the booster starts (3.0 m from the tip)
+    r.add_tail(top_radius=0.06, bottom_radius=0.235 / 2, length=0.1, position=3.0)
+    r.add_trapezoidal_fins(4, 0.25, 0.15, 0.22, position=3.75, sweep_angle=24.4)
+    return r
 
 
 def build_stage2():
-    """Stage 2 alone (3.0 m); motor ignites at 20.8 s (18 s coast)."""
-    motor = SolidMotor(
-        thrust_source=5950.0,
-        burn_time=(T_SEP + 18.0, T_SEP + 18.0 + 4.6),
-        dry_mass=0.0,
-        dry_inertia=(0, 0, 0),
-        center_of_dry_mass_position=0.0,
-        nozzle_radius=0.045,
-        throat_radius=0.02,
-        grain_number=1,
-        grain_density=grain_density(14.7, 0.055, 0.0352, 1.5),
-        grain_outer_radius=0.055,
-        grain_initial_inner_radius=0.0352,
-        grain_initial_height=1.5,
-        grain_separation=0.0,
-        grains_center_of_mass_position=0.75,
-        coordinate_system_orientation="nozzle_to_combustion_chamber",
-    )
-    rocket = Rocket(
-        radius=0.06,
-        mass=22.3,
-        inertia=(16.6, 16.6, 0.07),
-        power_off_drag=0.45,
-        power_on_drag=0.35,
-        center_of_mass_without_motor=1.44,
-        coordinate_system_orientation="nose_to_tail",
-    )
-    rocket.add_motor(motor, position=3.0)
-    rocket.add_nose(length=0.5, kind="ogive", position=0.0)
-    rocket.add_trapezoidal_fins(
-        n=4, root_chord=0.15, tip_chord=0.15, span=0.15, position=2.65, sweep_angle=45.0
-    )
-    return rocket
+    """Stage 2 alone: 3.0 m, 22.3 kg dry + 14.7 kg propellant, ignites 18 s after separation."""
+    r = rocket(0.06, 22.3, 1.44, 0.07, 16.6)
+    burn = (T_SEP + 18.0, T_SEP + 18.0 + 4.6)  # Flight time is absolute: 20.8 s -> 25.4 s
+    r.add_motor(motor(5950.0, burn, 14.7, 0.055, 0.0352, 1.5, 0.045), position=3.0)
+    r.add_nose(length=0.5, kind="ogive", position=0.0)
+    r.add_trapezoidal_fins(4, 0.15, 0.15, 0.15, position=2.65, sweep_angle=45.0)
+    return r
 
 
 def fly(env):
+    """Build both rockets and fly launch -> separation -> t = 100 s."""
     stack, stage2 = build_stack(), build_stage2()
     t0 = time.perf_counter()
-    f1 = Flight(
-        rocket=stack,
-        environment=env,
-        rail_length=RAIL_LENGTH,
-        inclination=85.0,
-        heading=0.0,
-        max_time=T_SEP,
-    )
-    f2 = Flight(
-        rocket=stage2,
-        environment=env,
-        rail_length=RAIL_LENGTH,
-        initial_solution=f1,
-        max_time=T_END,
-    )
+    f1 = Flight(stack, env, RAIL_LENGTH, inclination=85.0, heading=0.0, max_time=T_SEP)
+    f2 = Flight(stage2, env, RAIL_LENGTH, initial_solution=f1, max_time=T_END)
     return f1, f2, time.perf_counter() - t0
+
+
+def n_evals(flight):
+    """Total RHS evaluations (the per-phase counters are cumulative)."""
+    return int(sum(d for d in flight.function_evaluations_per_time_step if d > 0))
 
 
 def main():
@@ -147,24 +104,19 @@ def main():
         flights_only.append(t_flights)
 
     t, x, y, z = f2.solution[-1][:4]
-    print(
-        json.dumps(
-            {
-                "rocketpy_version": importlib.metadata.version("rocketpy"),
-                "n_repeat": N_REPEAT,
-                "median_wall_s": statistics.median(totals),
-                "median_flight_objects_only_s": statistics.median(flights_only),
-                "t_end_s": float(t),
-                "altitude_m": float(z - env.elevation),
-                "downrange_m": float(math.hypot(x, y)),
-                "stage1_burnout_altitude_m": float(f1.solution[-1][3] - env.elevation),
-                "solver_steps": len(f1.solution) - 1 + len(f2.solution) - 1,
-                "function_evaluations": int(
-                    sum(f1.function_evaluations) + sum(f2.function_evaluations)
-                ),
-            }
-        )
-    )
+    result = {
+        "rocketpy_version": importlib.metadata.version("rocketpy"),
+        "n_repeat": N_REPEAT,
+        "median_wall_s": statistics.median(totals),  # rocket build + both Flights
+        "median_flights_only_s": statistics.median(flights_only),
+        "t_end_s": float(t),
+        "altitude_m": float(z - env.elevation),
+        "downrange_m": float(math.hypot(x, y)),
+        "separation_altitude_m": float(f1.solution[-1][3] - env.elevation),
+        "solver_steps": len(f1.solution) + len(f2.solution) - 2,
+        "function_evaluations": n_evals(f1) + n_evals(f2),
+    }
+    print(json.dumps(result))
 
 
 if __name__ == "__main__":
