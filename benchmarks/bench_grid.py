@@ -13,6 +13,7 @@ drift: compare variants within one run.
 
 import argparse
 import json
+import math
 import os
 import platform
 import statistics
@@ -96,7 +97,13 @@ def main():
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
     parser.add_argument("--json", default=None, help="also write the figures to this file")
+    parser.add_argument(
+        "--sections",
+        default="grid,cold,scaling,stiff,loop",
+        help="comma-separated subset of grid,cold,scaling,stiff,loop",
+    )
     args = parser.parse_args()
+    sections = set(args.sections.split(","))
     mission = paper.paper_mission()
     results = {"machine": machine()}
     print(json.dumps(results["machine"]))
@@ -105,19 +112,23 @@ def main():
     cants, phi, theta = problem(cells=cells)
     n = cants.shape[0] * phi.shape[0]
 
-    print("reference: dopri8 rtol = atol = 1e-10 ...", flush=True)
-    reference = batch.run_batch(mission, cants, phi, theta, options("dopri8", 1e-10))
-    ref_area = areas(reference)
-
     rows = []
-    for solver, rtol in [
-        ("tsit5", 1e-4),
-        ("tsit5", 3e-5),
-        ("tsit5", 1e-5),
-        ("tsit5", 1e-6),
-        ("dopri8", 1e-5),
-        ("dopri8", 1e-6),
-    ]:
+    if "grid" in sections:
+        print("reference: dopri8 rtol = atol = 1e-10 ...", flush=True)
+        reference = batch.run_batch(mission, cants, phi, theta, options("dopri8", 1e-10))
+        ref_area = areas(reference)
+    for solver, rtol in (
+        []
+        if "grid" not in sections
+        else [
+            ("tsit5", 1e-4),
+            ("tsit5", 3e-5),
+            ("tsit5", 1e-5),
+            ("tsit5", 1e-6),
+            ("dopri8", 1e-5),
+            ("dopri8", 1e-6),
+        ]
+    ):
         opts = options(solver, rtol)
         out, first, warm = timed(
             lambda opts=opts: batch.run_batch(mission, cants, phi, theta, opts)
@@ -149,28 +160,38 @@ def main():
 
     # Cold start in a fresh process: compile included (no persistent cache).
     cores = os.cpu_count() or 1
+    if "cold" not in sections:
+        cores = 0
     code = (
         "import time; t=time.perf_counter(); import jax; "
         f"jax.config.update('jax_num_cpu_devices', {cores}); "
         "import sys; sys.argv=['x']; sys.path.insert(0, 'benchmarks'); import bench_grid as b; "
         "from rocketjax import batch, paper; m = paper.paper_mission(); "
         f"c, p, th = b.problem(cells={cells!r}); "
-        "o = jax.block_until_ready(batch.run_batch(m, c, p, th, b.options('tsit5', 1e-5))); "
+        "o = jax.block_until_ready(batch.run_batch(m, c, p, th, b.options('tsit5', 3e-5))); "
         "print(time.perf_counter() - t)"
     )
-    cold = float(
-        subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
-        .stdout.strip()
-        .splitlines()[-1]
+    cold = (
+        math.nan
+        if not cores
+        else float(
+            subprocess.run(
+                [sys.executable, "-c", code], capture_output=True, text=True, check=True
+            )
+            .stdout.strip()
+            .splitlines()[-1]
+        )
     )
     results["cold_start_s"] = cold
     print(json.dumps({"cold_start_including_imports_and_compile_s": cold}), flush=True)
 
-    # Cost versus batch size (tsit5 1e-5): N draws in the spinning cell (0.5, 0.1), or
+    # Cost versus batch size (tsit5 3e-5): N draws in the spinning cell (0.5, 0.1), or
     # N/100 cells of 100 draws taken cyclically from the paper grid.
     scaling = []
     all_cells = [[a, b] for a in GRID for b in GRID]
     sizes = [1, 10, 100, 1000] if args.quick else [1, 10, 100, 1000, 3600, 10000]
+    if "scaling" not in sections:
+        sizes = []
     for size in sizes:
         if size <= 100:
             c, p, th = problem(size if size > 1 else 2, [[0.5, 0.1]])
@@ -178,7 +199,7 @@ def main():
                 p, th = p[:1], th[:1]
         else:
             c, p, th = problem(100, [all_cells[i % 36] for i in range(size // 100)])
-        opts = options("tsit5", 1e-5, block=min(100, p.shape[0]))
+        opts = options("tsit5", 3e-5, block=min(100, p.shape[0]))
         _, first, warm = timed(
             lambda c=c, p=p, th=th, opts=opts: batch.run_batch(mission, c, p, th, opts),
             repeats=1 if size >= 3600 else 3,
@@ -195,12 +216,13 @@ def main():
         print(json.dumps(scaling[-1]), flush=True)
     results["scaling"] = scaling
 
-    # Kvaerno5 (stiff ESDIRK) vs Tsit5 at equal accuracy, on two cells x 20 draws.
-    c, p, th = problem(20, [[0.0, 0.0], [0.5, 0.1]])
-    ref = batch.run_batch(mission, c, p, th, options("dopri8", 1e-10, block=20))
+    # Kvaerno5 (stiff ESDIRK) vs Tsit5 at equal accuracy, on two cells x 10 draws.
+    c, p, th = problem(10, [[0.0, 0.0], [0.5, 0.1]])
+    ref = batch.run_batch(mission, c, p, th, options("dopri8", 1e-10, block=10))
     comparison = []
-    for solver, rtol in [("tsit5", 1e-5), ("kvaerno5", 1e-5), ("kvaerno5", 1e-6)]:
-        opts = options(solver, rtol, block=20)
+    stiff = [("tsit5", 3e-5), ("tsit5", 1e-5), ("kvaerno5", 3e-5), ("kvaerno5", 1e-5)]
+    for solver, rtol in stiff if "stiff" in sections else []:
+        opts = options(solver, rtol, block=10)
         out, first, warm = timed(
             lambda opts=opts: batch.run_batch(mission, c, p, th, opts), repeats=1
         )
@@ -219,8 +241,8 @@ def main():
         print(json.dumps(comparison[-1]), flush=True)
     results["stiff_vs_explicit"] = comparison
 
-    # Batched call vs a Python loop over one jitted single-trajectory solve (tsit5 1e-5).
-    single_options = rj.SolverOptions(rtol=1e-5, atol=1e-5, max_steps=200_000)
+    # Batched call vs a Python loop over one jitted single-trajectory solve (tsit5 3e-5).
+    single_options = rj.SolverOptions(rtol=3e-5, atol=3e-5, max_steps=200_000)
 
     @jax.jit
     def one(phi_i, theta_i, cant):
@@ -232,13 +254,18 @@ def main():
         )
         return rj.simulate(m, jnp.array([100.0]), single_options).position_G[-1]
 
+    if "loop" not in sections:
+        if args.json:
+            with open(args.json, "w") as f:
+                json.dump(results, f, indent=1)
+        return
     c, p, th = problem(100, [[0.5, 0.1]])
     jax.block_until_ready(one(p[0], th[0], c[0]))
     start = time.perf_counter()
     for i in range(p.shape[0]):
         jax.block_until_ready(one(p[i], th[i], c[0]))
     loop = (time.perf_counter() - start) / p.shape[0]
-    _, _, warm = timed(lambda: batch.run_batch(mission, c, p, th, options("tsit5", 1e-5)))
+    _, _, warm = timed(lambda: batch.run_batch(mission, c, p, th, options("tsit5", 3e-5)))
     results["loop_vs_batched"] = {
         "python_loop_per_trajectory_ms": 1e3 * loop,
         "batched_per_trajectory_ms": 1e3 * warm / p.shape[0],

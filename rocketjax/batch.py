@@ -151,7 +151,11 @@ def _solve_blocks(mission, cants, phis, thetas, options):
 
 
 def _device_mesh(options: BatchOptions):
-    devices = jax.local_devices() if options.use_all_devices else jax.local_devices()[:1]
+    # The implicit solver's root finder (optimistix/lineax) fails to trace under shard_map
+    # ("pytree does not match out_structure"), so Kvaerno5 runs on one device.
+    implicit = options.solver.solver == "kvaerno5"
+    single = implicit or not options.use_all_devices
+    devices = jax.local_devices()[:1] if single else jax.local_devices()
     return Mesh(np.asarray(devices), ("blocks",))
 
 

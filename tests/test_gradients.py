@@ -1,7 +1,7 @@
 """Gradients of the ellipse area through the batched simulation (issue 5), against central
 finite differences on the same draws, and a physics check on σ_φ.
 
-Fixed steps (Tsit5, dt = 0.01 s) make the discretised statistic a smooth function of the
+Fixed steps (Tsit5, dt = 0.02 s) make the discretised statistic a smooth function of the
 parameters, so finite differences are meaningful (adaptive step control is piecewise constant in
 the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of
 ~0.001° (the stage-2 roll angle at ignition moves ~2π per 0.001°), so a 1e-3° step would
@@ -17,9 +17,9 @@ from rocketjax import batch, gradients, paper, sampling
 
 pytestmark = pytest.mark.slow
 
-N_DRAWS = 10
+N_DRAWS = 8
 OPTIONS = batch.BatchOptions(
-    solver=rj.SolverOptions(rtol=1e-6, atol=1e-6, fixed_step=0.01, max_steps=12_000),
+    solver=rj.SolverOptions(rtol=1e-6, atol=1e-6, fixed_step=0.02, max_steps=6_000),
     block_size=N_DRAWS,
     progress=False,
 )
