@@ -6,6 +6,8 @@ fin sets in ``Rocket.fin_sets`` order (stage 1 first), with ``None`` for the fin
 that have separated, so every table has the same per-fin-set columns.
 """
 
+import dataclasses
+
 import numpy as np
 
 from .aero import AeroTable
@@ -59,24 +61,7 @@ def to_aero_table(data) -> AeroTable:
     """``rocketjax_panel.AeroTableData`` -> ``AeroTable``."""
     import jax.numpy as jnp
 
-    names = (
-        "mach",
-        "c_x0_pressure",
-        "c_x0_base",
-        "c_xi_alpha",
-        "c_xi_delta",
-        "c_z_alpha",
-        "c_z_omega",
-        "m_y_alpha",
-        "m_y_omega",
-        "m_x_omega",
-        "m_x_delta",
-        "friction_factor",
-        "friction_length",
-        "reference_area",
-        "reference_length",
-        "reference_station",
-    )
+    names = [field.name for field in dataclasses.fields(AeroTable)]
     return AeroTable(**{n: jnp.asarray(np.asarray(getattr(data, n), dtype=float)) for n in names})
 
 

@@ -24,3 +24,15 @@ def test_fin_size_variants_match():
         assert _geometry(panel_configuration(rocket, 0)) == _geometry(
             rp.paper_full_stack(stage1_fin_scale=scale)
         )
+
+
+def test_table_interface_matches():
+    """The panel package's table fields and rocketjax's AeroTable fields are the same set (the
+    two packages are separate on purpose: the panel method never imports JAX)."""
+    import dataclasses
+
+    from rocketjax_panel.tables import _ARRAYS, _SCALARS
+
+    from rocketjax.aero import AeroTable
+
+    assert set(_ARRAYS + _SCALARS) == {f.name for f in dataclasses.fields(AeroTable)}
