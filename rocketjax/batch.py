@@ -199,18 +199,21 @@ def run_batch(mission: Mission, cants, phi, theta, options: BatchOptions | None 
     **Returns:** ``TrajectoryOutputs`` with leading axes (C, N).
     """
     options = BatchOptions() if options is None else options
-    cants = jnp.atleast_2d(jnp.asarray(cants, dtype=float))
-    phi, theta = jnp.asarray(phi, dtype=float), jnp.asarray(theta, dtype=float)
+    # Work is laid out and gathered on the host (numpy): the sharded call then only scatters its
+    # inputs and returns per-device blocks, with no cross-device collective outside shard_map
+    # (an all-to-all there can hit XLA's CPU rendezvous timeout when the machine is overloaded).
+    cants = np.atleast_2d(np.asarray(cants, dtype=float))
+    phi, theta = np.asarray(phi, dtype=float), np.asarray(theta, dtype=float)
     n_cells, n_draws = cants.shape[0], phi.shape[0]
     block = min(options.block_size, n_draws)
     blocks_per_cell = math.ceil(n_draws / block)
     padded = blocks_per_cell * block
-    pad_index = jnp.minimum(jnp.arange(padded), n_draws - 1)  # repeat the last draw as padding
+    pad_index = np.minimum(np.arange(padded), n_draws - 1)  # repeat the last draw as padding
     phi_blocks = phi[pad_index].reshape(blocks_per_cell, block, -1)
     theta_blocks = theta[pad_index].reshape(blocks_per_cell, block, -1)
-    unit_cants = jnp.repeat(cants, blocks_per_cell, axis=0)
-    unit_phi = jnp.tile(phi_blocks, (n_cells, 1, 1))
-    unit_theta = jnp.tile(theta_blocks, (n_cells, 1, 1))
+    unit_cants = np.repeat(cants, blocks_per_cell, axis=0)
+    unit_phi = np.tile(phi_blocks, (n_cells, 1, 1))
+    unit_theta = np.tile(theta_blocks, (n_cells, 1, 1))
     n_units = unit_cants.shape[0]
 
     solver = _cached_solver(options)
@@ -225,17 +228,18 @@ def run_batch(mission: Mission, cants, phi, theta, options: BatchOptions | None 
 
         chunks = tqdm(chunks, desc="trajectory chunks", unit="chunk")
     for i in chunks:
-        index = jnp.minimum(jnp.arange(i * per_call, (i + 1) * per_call), n_units - 1)
-        results.append(solver(mission, unit_cants[index], unit_phi[index], unit_theta[index]))
+        index = np.minimum(np.arange(i * per_call, (i + 1) * per_call), n_units - 1)
+        out = solver(mission, unit_cants[index], unit_phi[index], unit_theta[index])
+        results.append(jax.device_get(out))
     release, spin, success, steps = (
-        jnp.concatenate([r[j] for r in results])[:n_units] for j in range(4)
+        np.concatenate([r[j] for r in results])[:n_units] for j in range(4)
     )
 
     def per_trajectory(x):
         x = x.reshape((n_cells, padded) + x.shape[2:])
-        return x[:, :n_draws]
+        return jnp.asarray(x[:, :n_draws])
 
-    steps_per_trajectory = jnp.broadcast_to(steps[:, None], (n_units, block))
+    steps_per_trajectory = np.broadcast_to(steps[:, None], (n_units, block))
     return TrajectoryOutputs(
         release_position=per_trajectory(release),
         max_spin=per_trajectory(spin),
