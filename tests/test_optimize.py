@@ -9,7 +9,7 @@ from rocketjax import batch, optimize, paper, paper_results, sampling
 from rocketjax.dispersion import confidence_ellipse
 
 pytestmark = pytest.mark.slow
-DRAWS = 12
+DRAWS = 16
 LIMITS = (26.0, 26.0)
 
 
@@ -33,7 +33,7 @@ def _grid_objective(mission, cells_deg):
 def test_optimiser_beats_the_paper_grid_and_its_neighbourhood():
     mission = paper.paper_mission()
     result = optimize.optimize_cant(
-        mission, num_draws=DRAWS, iterations=12, learning_rate=0.03, log=lambda *a: None
+        mission, num_draws=DRAWS, iterations=20, learning_rate=0.02, log=lambda *a: None
     )
     spins = result["max_spin_rad_s"]
     assert spins["burn1"] <= LIMITS[0] and spins["burn2"] <= LIMITS[1]
