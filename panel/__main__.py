@@ -27,13 +27,24 @@ DEFAULT_MACH = np.unique(
 )
 
 
-def build_paper(out: Path, *, panel_density: float = 2.0, station_full=2.65, station_s2=1.75):
+def build_paper(
+    out: Path,
+    *,
+    panel_density: float = 2.0,
+    station_full=2.65,
+    station_s2=1.75,
+    fin_variants=False,
+):
     out.mkdir(parents=True, exist_ok=True)
     t0 = time.time()
     jobs = [
         (paper_full_stack(), station_full, "paper_full_stack"),
         (paper_stage2(), station_s2, "paper_stage2"),
     ]
+    if fin_variants:  # the fin-size study of Sect. 3.2.4: stage-1 fins scaled about their TE
+        for scale in (0.75, 1.25):
+            name = f"paper_full_stack_fins{int(round(scale * 100)):03d}"
+            jobs.append((paper_full_stack(stage1_fin_scale=scale), station_full, name))
     for cfg, xr, name in jobs:
         tb = build_table(
             cfg,
@@ -59,6 +70,11 @@ def main(argv=None):
     b.add_argument("--panel-density", type=float, default=2.0)
     b.add_argument("--station-full", type=float, default=2.65, help="moment ref., full stack (m)")
     b.add_argument("--station-stage2", type=float, default=1.75, help="moment ref., stage 2 (m)")
+    b.add_argument(
+        "--fin-variants",
+        action="store_true",
+        help="also build the full stack with stage-1 fins scaled by 0.75 and 1.25 (Sect. 3.2.4)",
+    )
     a = p.parse_args(argv)
     if a.cmd == "build-paper":
         build_paper(
@@ -66,6 +82,7 @@ def main(argv=None):
             panel_density=a.panel_density,
             station_full=a.station_full,
             station_s2=a.station_stage2,
+            fin_variants=a.fin_variants,
         )
 
 
