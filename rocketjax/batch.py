@@ -49,8 +49,12 @@ class BatchOptions(eqx.Module):
     def __check_init__(self):
         if self.block_size < 1:
             raise ValueError(f"BatchOptions.block_size = {self.block_size}; must be >= 1")
-        if self.spin_samples < 2:
-            raise ValueError(f"BatchOptions.spin_samples = {self.spin_samples}; must be >= 2")
+        if self.spin_samples < 2 and self.spin_samples != 0:
+            raise ValueError(
+                f"BatchOptions.spin_samples = {self.spin_samples}; must be >= 2, or 0 for no spin "
+                "samples (max_spin is then NaN; cheaper reverse-mode gradients of the release "
+                "points)"
+            )
         if self.max_blocks_per_call < 1:
             raise ValueError("BatchOptions.max_blocks_per_call must be >= 1")
 
@@ -111,7 +115,7 @@ def solve_block(mission: Mission, cant, phi, theta, options: BatchOptions):
     for phase in phases:
         t1 = jnp.where(ok, phase.t1, phase.t0)
         subs = [diffrax.SubSaveAt(t1=True)]
-        if phase.motor_state == "burning":
+        if phase.motor_state == "burning" and options.spin_samples:
             # t0 + span * [0..1] stays monotonic even when span = 0 (a skipped phase)
             grid = phase.t0 + (t1 - phase.t0) * jnp.linspace(0.0, 1.0, options.spin_samples)
             subs.append(diffrax.SubSaveAt(ts=grid, fn=lambda t, y, args: y[:, 10]))
@@ -133,13 +137,16 @@ def solve_block(mission: Mission, cant, phi, theta, options: BatchOptions):
         steps = steps + solution.stats["num_steps"]
         y = jnp.where(ok, solution.ys[0][-1], jnp.nan)
         if phase.motor_state == "burning":
-            spins.append(jnp.max(jnp.abs(solution.ys[1]), axis=0))
+            if options.spin_samples:
+                spins.append(jnp.max(jnp.abs(solution.ys[1]), axis=0))
+            else:
+                spins.append(jnp.full(y.shape[0], jnp.nan))
     last = phases[-1]
     release = jax.vmap(lambda yi: outputs(last.t1, yi, mission, last)["position_G"])(y)
     max_spin = jnp.stack(spins, axis=-1)
-    success = (
-        ok & jnp.all(jnp.isfinite(release), axis=-1) & jnp.all(jnp.isfinite(max_spin), axis=-1)
-    )
+    success = ok & jnp.all(jnp.isfinite(release), axis=-1)
+    if options.spin_samples:
+        success = success & jnp.all(jnp.isfinite(max_spin), axis=-1)
     return release, max_spin, success, steps
 
 
