@@ -31,6 +31,8 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from ._validate import _concrete
+
 _FIELDS_1D = (
     "c_x0_pressure",
     "c_x0_base",
@@ -76,7 +78,7 @@ class AeroTable(eqx.Module):
     reference_station: Float[Array, ""]
 
     def __check_init__(self):
-        mach = np.asarray(self.mach) if not _is_traced(self.mach) else None
+        mach = _concrete(self.mach)
         if mach is None:
             return
         n = mach.shape[0]
@@ -127,10 +129,6 @@ class AeroTable(eqx.Module):
     def centre_of_pressure(self):
         """Centre-of-pressure station (m) at each Mach point."""
         return self.reference_station - self.m_y_alpha * self.reference_length / self.c_z_alpha
-
-
-def _is_traced(x):
-    return isinstance(x, jax.core.Tracer)
 
 
 def aero_loads(

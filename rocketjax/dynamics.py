@@ -34,16 +34,13 @@ an optional ``ExternalLoad``. Attitude kinematics: ``quaternion.kinematics``.
 """
 
 import jax.numpy as jnp
-import numpy as np
 
 from . import quaternion
 from .aero import aero_loads
 from .atmosphere import standard_atmosphere
-from .gravity import gravity_acceleration
+from .gravity import gravity_vector_ground
 from .mass import MassProperties
 from .mission import Mission, PhaseSpec
-
-X_AXIS = np.array([1.0, 0.0, 0.0])
 
 
 def axis_point(station):
@@ -141,8 +138,7 @@ def loads(t, y, mission: Mission, phase: PhaseSpec):
         load = mission.external_load
         force = force + load.force_body
         moment = moment + jnp.cross(axis_point(load.station) - axis_point(centre), load.force_body)
-    g = gravity_acceleration(altitude)
-    gravity = jnp.stack([jnp.zeros_like(g), jnp.zeros_like(g), g])
+    gravity = gravity_vector_ground(altitude)
     info = dict(
         info,
         altitude=altitude,

@@ -138,22 +138,19 @@ def paper_rocket(
     stage2_isp = SPECIFIC_IMPULSE
     if stage2_reading == "dry":
         stage2_propellant = STAGE2_MASS - STAGE2_PROPELLANT
-        scale = STAGE2_PROPELLANT / (STAGE2_MASS - STAGE2_PROPELLANT)
-        # Scale the non-payload dry parts so that the dry mass is 14.7 kg.
+        # Scale the non-payload dry parts (10.3 kg) so that the dry mass is 14.7 kg.
+        factor = (STAGE2_PROPELLANT - PAYLOAD_MASS) / (
+            STAGE2_MASS - STAGE2_PROPELLANT - PAYLOAD_MASS
+        )
         s2_components = [
             (
                 n,
                 c
-                if n.startswith("payload") or n.startswith("nose")
-                else MassProperties(
-                    c.mass * (STAGE2_PROPELLANT - 12.0) / (22.3 - 12.0) / 1.0,
-                    c.centre_of_mass,
-                    c.inertia * (STAGE2_PROPELLANT - 12.0) / 10.3,
-                ),
+                if n.startswith(("payload", "nose"))
+                else MassProperties(c.mass * factor, c.centre_of_mass, c.inertia * factor),
             )
             for n, c in s2_components
         ]
-        del scale
         stage2_isp = STAGE2_THRUST * STAGE2_BURN_TIME / (stage2_propellant * STANDARD_GRAVITY)
     s2 = _structure(s2_components)
     stage1 = Stage(
