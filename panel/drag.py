@@ -42,6 +42,7 @@ __all__ = [
     "friction_factor",
     "body_pressure_drag",
     "fin_pressure_drag",
+    "supersonic_source_velocities",
 ]
 
 #: Hoerner (1965) Ch. XVI Fig. 2 upper envelope, -Cp_base vs Mach (third-party eye read,
@@ -84,7 +85,7 @@ def friction_factor(config: Configuration, reference_area: float) -> tuple[float
     return 0.053 * FLEEMAN_UNIT_FACTOR**0.2 * ld_eff, config.length
 
 
-def _supersonic_source_drag(config: Configuration, mach: float, reference_area: float, n=500):
+def supersonic_source_velocities(config: Configuration, mach: float, n=500):
     """Supersonic line sources solved from surface tangency (Woodward's body model).
 
     Control stations ``X_j`` on the surface; the source nodes are their Mach-line feet
@@ -98,6 +99,9 @@ def _supersonic_source_drag(config: Configuration, mach: float, reference_area: 
     (each clipped to the Mach cone) and tangency ``v_r - R' u = R'``. Where ``beta R' >= 1`` (a
     flare steeper than the Mach angle: shock, outside linear theory) the feet are kept monotonic
     by clamping, which is documented as approximate.
+
+    **Returns:** ``(Xc, Rc, Rpc, u, v_r)``: surface stations (m aft of the nose tip), radius (m),
+    slope dR/dX, and the axial and radial perturbation velocities over V there.
     """
     beta = np.sqrt(mach * mach - 1.0)
     L = config.length
@@ -134,6 +138,12 @@ def _supersonic_source_drag(config: Configuration, mach: float, reference_area: 
     q = np.linalg.solve(Amat, Rpc)
     u = Um @ (D @ q)
     vr = Rpc * (1.0 + u)
+    return Xc, Rc, Rpc, u, vr
+
+
+def _supersonic_source_drag(config: Configuration, mach: float, reference_area: float, n=500):
+    """Forebody pressure drag of the tangency-solved sources (second-order pressure rule)."""
+    Xc, Rc, Rpc, u, vr = supersonic_source_velocities(config, mach, n)
     cp = -2.0 * u - (1.0 - mach * mach) * u * u - vr * vr
     integrand = cp * 2.0 * np.pi * Rc * np.maximum(Rpc, 0.0)
     return float(np.trapezoid(integrand, Xc) / reference_area)

@@ -69,11 +69,17 @@ def solve_mach(
     reference_area: float,
     reference_length: float,
     reference_station: float,
+    load_factor: np.ndarray | None = None,
+    rhs_sym: np.ndarray | None = None,
 ) -> PanelSolution:
     """Solve the five tangency problems (alpha, q*, p*, each fin-set cant) at ``mach``.
 
     ``mach`` must be outside the transonic band where linear theory fails (the tables blend
-    across 0.85-1.2); the subsonic branch is used for ``mach < 1``.
+    across 0.85-1.2); the subsonic branch is used for ``mach < 1``. ``load_factor`` (n_panels,)
+    optionally multiplies each panel's solved lifting pressure in the loads (a pressure rule
+    applied after the linear tangency solution, e.g. :func:`.fin_second_order.load_factor`).
+    ``rhs_sym`` (n_panels, 2) optionally replaces the normal wash of the (alpha, q*) problems
+    at the control points (used by :mod:`.buildup` for the supersonic body of revolution).
     """
     if abs(mach - 1.0) < 0.05:
         raise ValueError("linear panel theory is not valid at Mach ~ 1")
@@ -90,14 +96,17 @@ def solve_mach(
         C = crossplane_wash(xc, np.zeros_like(sc), sc, mesh, mach)
     fin = mesh.kind >= 0
     b_sym = np.stack([-np.ones_like(xc), -2.0 * (xc - Xr) / L], axis=1)
+    if rhs_sym is not None:
+        b_sym = np.asarray(rhs_sym, float)
     rhs_roll = [np.where(fin, 2.0 * sc / L, 0.0)]
     for k in range(n_finsets):
         rhs_roll.append(np.where(mesh.kind == k, -np.sign(sc), 0.0))
     b_roll = np.stack(rhs_roll, axis=1)
     d_sym = np.linalg.solve(A, b_sym)
     d_roll = np.linalg.solve(A - C, b_roll)
-    F_sym = d_sym * mesh.area[:, None]  # force / q along +h, horizontal plane
-    F_roll = d_roll * mesh.area[:, None]
+    w = mesh.area if load_factor is None else mesh.area * np.asarray(load_factor, float)
+    F_sym = d_sym * w[:, None]  # force / q along +h, horizontal plane
+    F_roll = d_roll * w[:, None]
     c_n = F_sym.sum(axis=0) / S
     c_m = -((xl - Xr)[:, None] * F_sym).sum(axis=0) / (S * L)
     # both planes contribute equally to the roll moment

@@ -49,9 +49,9 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from .buildup import configuration_coefficients
 from .drag import base_pressure_coefficient, body_pressure_drag, fin_pressure_drag, friction_factor
 from .geometry import Configuration, build_mesh
-from .solve import solve_mach
 
 __all__ = [
     "AeroTableData",
@@ -131,23 +131,15 @@ def _hermite(m, ma, mb, ya, da, yb, db):
     return h00 * ya + h10 * h * da + h01 * yb + h11 * h * db
 
 
-def _coefficients(mesh, M, n_fs, S, L, Xr):
-    sol = solve_mach(
-        mesh, M, n_finsets=n_fs, reference_area=S, reference_length=L, reference_station=Xr
-    )
-    return np.concatenate(
-        [
-            [sol.c_n_alpha, sol.c_n_q, sol.c_m_alpha, sol.c_m_q, sol.c_l_p],
-            sol.c_l_delta,
-            sol.c_xi_delta,
-        ]
-    )
+def _coefficients(config, density, M, n_fs, S, L, Xr):
+    """Coefficient vector of :func:`.buildup.configuration_coefficients`."""
+    return configuration_coefficients(config, density, M, n_fs, S, L, Xr)
 
 
-def _solve_point(meshes, config, M, n_fs, S, L, Xr, cp_hold):
+def _solve_point(densities, config, M, n_fs, S, L, Xr, cp_hold):
     """Panel coefficients + pressure drag at one Mach number (see :func:`build_table`)."""
     # first-order convergence in the panel size -> Richardson extrapolation 2 f(2n) - f(n)
-    coarse, fine = (_coefficients(m, M, n_fs, S, L, Xr) for m in meshes)
+    coarse, fine = (_coefficients(config, d, M, n_fs, S, L, Xr) for d in densities)
     panel = 2.0 * fine - coarse
     if M > 1.0 and not supersonic_body_linear(config, M):
         cp_body = body_pressure_drag(config, cp_hold, S)
@@ -196,7 +188,8 @@ def build_table(
     S, L, Xr = float(reference_area), float(reference_length), float(reference_station)
     n_fs = len(config.fin_sets)
     pd = float(panel_density)
-    meshes = (build_mesh(config, pd / 2), build_mesh(config, pd))
+    densities = (pd / 2, pd)
+    meshes = tuple(build_mesh(config, d) for d in densities)
     mesh = meshes[1]
     cp_hold = min(_mach_limit(config), 1e9)
     lo, hi = TRANSONIC_BAND
@@ -213,7 +206,9 @@ def build_table(
         from tqdm import tqdm
 
         it = tqdm(pts, desc=f"panel {config.name}", unit="Mach")
-    vals = {float(M): _solve_point(meshes, config, float(M), n_fs, S, L, Xr, cp_hold) for M in it}
+    vals = {
+        float(M): _solve_point(densities, config, float(M), n_fs, S, L, Xr, cp_hold) for M in it
+    }
     nq = next(iter(vals.values())).size
     Y = np.empty((mach.size, nq))
     for i, M in enumerate(mach):

@@ -76,13 +76,13 @@ def test_centre_of_pressure_within_0p3_cal(anf):
     err = [
         model[r["mach"]]["xcp"] - r["x_cp_cal_DERIVED"] for r in rows if r["dbsq_deg2_O"] >= 0.5
     ]
-    assert np.max(np.abs(err)) < 0.3  # measured max 0.21 cal (M 1.33)
+    assert np.max(np.abs(err)) < 0.3  # measured max 0.23 cal (M 1.33; 0.21 before issue 3)
 
 
 def test_roll_damping_within_20pct(anf):
     rows, model = anf
     err = _rel(model, rows, "clp_per_rad_M", "clp")
-    assert np.max(np.abs(err)) < 0.20  # measured: -1 % ... -18 % (model below the data)
+    assert np.max(np.abs(err)) < 0.20  # measured: -13.6 % ... +5.6 % (before: -1 ... -18 %)
 
 
 def _groups(rows):
@@ -102,7 +102,8 @@ def _groups(rows):
 
 def test_pitch_damping_within_25pct_of_group_median(anf):
     # model C_mq (quasi-steady, no C_m_alphadot) vs the median of C_mq + C_m_alphadot per
-    # Mach group; per shot 2 of 16 exceed 25 % (M 1.254: +38 %, M 2.663: -37 %)
+    # Mach group (measured medians -18 % ... +9 %); per shot some exceed 25 % (M 1.254: +32 %,
+    # M 2.663: -37 %)
     rows, model = anf
     for g in _groups(rows):
         data = np.median([r["cmq_plus_cmadot_M"] for r in rows if r["mach"] in g])
@@ -112,9 +113,11 @@ def test_pitch_damping_within_25pct_of_group_median(anf):
 
 @pytest.mark.xfail(
     strict=True,
-    reason="linear flat-cruciform model under-predicts supersonic CN_alpha: -9 % (M1.8) to "
-    "-26 % (M3.3) (flat-plate image of the nose/afterbody carries less lift than a body of "
-    "revolution at beta*tan(theta) ~ 0.5; no nonlinear fin terms)",
+    reason="supersonic CN_alpha still low: -6.8 % (M1.80) ... -16.3 % (M1.25), -15 % (M2.36), "
+    "-12.5 % (M3.31) with the doublet body + Busemann fins (was -9 % ... -26 % with the flat "
+    "body image). A moment balance on the data (CP) puts the missing lift on the fins "
+    "(fins + carry-over ~ +10 % at M1.8, ~ +18 % at M3 above linear theory); the second-order "
+    "body rule raises CN_alpha to -5 ... -16 % but moves x_cp 0.33 cal forward (fails)",
 )
 def test_normal_force_slope_within_10pct(anf):
     rows, model = anf
@@ -124,15 +127,17 @@ def test_normal_force_slope_within_10pct(anf):
 
 def test_normal_force_slope_regression_pin(anf):
     # present values (Richardson, density 2); 2 % = tolerance for harmless numerical changes
+    # (flat body image before issue 3: 10.31 and 6.72)
     _, model = anf
-    assert model[1.799]["cna"] == pytest.approx(10.31, rel=0.02)
-    assert model[2.969]["cna"] == pytest.approx(6.72, rel=0.02)
+    assert model[1.799]["cna"] == pytest.approx(10.52, rel=0.02)
+    assert model[2.969]["cna"] == pytest.approx(7.69, rel=0.02)
 
 
 @pytest.mark.xfail(
     strict=True,
-    reason="zero-yaw axial force is 2-13 % low (median of Mach groups -4 .. -12 %): Hoerner's "
-    "finless-body base pressure used without a fin-at-base increment",
+    reason="zero-yaw axial force is 2-13 % low (-1.9 % M2.74 ... -13.4 % M2.75): Hoerner's "
+    "finless-body base pressure used without a fin-at-base increment (no documented increment "
+    "in /work/shared/reference: the 40-60 % claim there is flagged unverified)",
 )
 def test_axial_force_within_10pct(anf):
     rows, model = anf

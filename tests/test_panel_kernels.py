@@ -106,3 +106,41 @@ def test_slender_body_normal_force(mach):
 def test_import_does_not_import_jax():
     code = "import sys, rocketjax_panel; sys.exit(1 if 'jax' in sys.modules else 0)"
     assert subprocess.run([sys.executable, "-c", code]).returncode == 0
+
+
+def test_doublet_body_cone_matches_linear_theory_closed_form():
+    # linear-theory (first-order) cone at incidence, closed form derived in body_lift's
+    # docstring: CN_alpha = 2 / (1 + 2k^2 + s^2 acosh(1/s)/sqrt(1 - s^2)), s = beta k;
+    # 1 % = discretisation of the piecewise-linear doublets (measured -0.6 % at n = 400)
+    import math
+
+    from rocketjax_panel.body_lift import body_alone_derivatives
+
+    d = 0.1
+    k = math.tan(math.radians(10.0))
+    cone = Configuration((NoseCone(0.5 * d / k, d, "cone"),), (), "cone")
+    for mach in (1.5, 3.0):
+        s = math.sqrt(mach * mach - 1.0) * k
+        exact = 2.0 / (1.0 + 2 * k * k + s * s * math.acosh(1.0 / s) / math.sqrt(1.0 - s * s))
+        c = body_alone_derivatives(
+            cone,
+            mach,
+            reference_area=math.pi * d * d / 4,
+            reference_length=d,
+            reference_station=0.0,
+        )
+        assert c[0] == pytest.approx(exact, rel=0.01), mach
+        # load centre of a conical flow: 2/3 of the length (dN/dX ~ X); 1 % as above
+        assert -c[2] * d / c[0] == pytest.approx(2.0 / 3.0 * 0.5 * d / k, rel=0.01)
+
+
+def test_doublet_upwash_slender_limit():
+    # far behind the nose of a long cylinder, near M 1, the body's cross-flow upwash in the
+    # wing plane tends to the slender-body R^2/r^2; 5 % = the supersonic kernel at
+    # M 1.05 (beta r / x ~ 0.01) plus discretisation
+    from rocketjax_panel.body_lift import doublet_upwash, solve_body_doublets
+
+    cyl = Configuration((NoseCone(0.3, 0.1, "tangent_ogive"), Cylinder(5.0, 0.1)), (), "c")
+    dbl = solve_body_doublets(cyl, 1.05, lambda x: np.ones_like(x))
+    w = doublet_upwash(dbl, np.array([4.0, 4.0]), np.array([0.075, 0.1]))
+    np.testing.assert_allclose(w, [(0.05 / 0.075) ** 2, 0.25], rtol=0.05)

@@ -110,7 +110,7 @@ def _richardson(cfg, mach, d, x_ref):
     """The tables' estimate 2 f(d) - f(d/2) (see rocketjax_panel.tables)."""
     from rocketjax_panel.tables import _coefficients
 
-    f = [_coefficients(rp.build_mesh(cfg, dd), mach, 2, S_REF, L_REF, x_ref) for dd in (d / 2, d)]
+    f = [_coefficients(cfg, dd, mach, 2, S_REF, L_REF, x_ref) for dd in (d / 2, d)]
     c = 2.0 * f[1] - f[0]
     names = ("cna", "cnq", "cma", "cmq", "clp", "cld0", "cld1", "cxi0", "cxi1")
     out = dict(zip(names, c, strict=True))

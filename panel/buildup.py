@@ -1,0 +1,97 @@
+r"""Coefficients of one configuration at one Mach number and one mesh density: the cruciform
+panels with, supersonically, the body of revolution in place of its flat image.
+
+Supersonically the flat planform image of a body of revolution is a poor model of the body's
+own lift (10-degree cone: linear-theory delta planform 1.65 at M 3 against about 2 for the
+cone; the image misses the afterbody lift that a body of revolution carries behind its nose
+and flare, and it gives the fins the upwash of a plate instead of that of a round body). The
+incidence and pitch-rate problems are therefore solved with the structure of Woodward's
+USSAERO wing-body model (reference README sect. 4a, 4e):
+
+* the body alone: axial line doublets solved by tangency on the body of revolution
+  (:mod:`.body_lift`), giving the body's own load;
+* the fin panels: onset normal wash = local incidence plus the doublets' upwash at their
+  control points (the fin-in-presence-of-body effect, :math:`K_W`);
+* the body panels of the flat image act as interference panels only (no onset wash: the
+  doublets already make the body surface tangent), carrying the fin-induced carry-over load
+  (:math:`K_B`).
+
+Roll problems are unchanged (a body of revolution carries no roll load of its own).
+Subsonically the flat image and the round body have the same slender-body lift (equal
+apparent mass) and the plain panel solution is used. The fin panels carry Busemann's
+second-order thickness-incidence factor (:mod:`.fin_second_order`) supersonically.
+
+Coefficient vector (as in :func:`.tables.build_table`): ``[C_N_alpha, C_N_q, C_m_alpha, C_m_q,
+C_l_p, C_l_delta (n_finsets), C_xi_delta (n_finsets)]``.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+
+from .body_lift import doublet_upwash, incidence_problems, loads_derivatives, solve_body_doublets
+from .fin_second_order import load_factor
+from .geometry import Configuration, build_mesh
+from .solve import solve_mach
+
+__all__ = ["configuration_coefficients"]
+
+
+@lru_cache(maxsize=32)
+def _mesh(config: Configuration, density: float):
+    return build_mesh(config, density)
+
+
+def _panel(config, density, mach, n_fs, S, L, Xr, rhs_sym=None):
+    mesh = _mesh(config, float(density))
+    sol = solve_mach(
+        mesh,
+        mach,
+        n_finsets=n_fs,
+        reference_area=S,
+        reference_length=L,
+        reference_station=Xr,
+        load_factor=load_factor(config, mesh, mach),
+        rhs_sym=rhs_sym,
+    )
+    return np.concatenate(
+        [
+            [sol.c_n_alpha, sol.c_n_q, sol.c_m_alpha, sol.c_m_q, sol.c_l_p],
+            sol.c_l_delta,
+            sol.c_xi_delta,
+        ]
+    )
+
+
+def configuration_coefficients(
+    config: Configuration,
+    panel_density: float,
+    mach: float,
+    n_finsets: int,
+    reference_area: float,
+    reference_length: float,
+    reference_station: float,
+) -> np.ndarray:
+    """Coefficient vector (module docstring) of ``config`` at ``mach`` on the panel mesh of
+    density ``panel_density``; reference area (m^2), length (m), moment station (m aft of the
+    nose tip)."""
+    args = (mach, n_finsets, reference_area, reference_length, reference_station)
+    if mach < 1.0:
+        return _panel(config, panel_density, *args)
+    S, L, Xr = reference_area, reference_length, reference_station
+    doublets = [
+        solve_body_doublets(config, mach, a, second_order=False) for a in incidence_problems(L, Xr)
+    ]
+    mesh = _mesh(config, float(panel_density))
+    fin = mesh.kind >= 0
+    rhs = np.zeros((mesh.n, 2))
+    local = (np.ones_like(mesh.xc), 2.0 * (mesh.xc - Xr) / L)
+    for i, d in enumerate(doublets):
+        w = np.zeros(mesh.n)
+        w[fin] = doublet_upwash(d, mesh.xc[fin], np.abs(mesh.sc[fin]))
+        rhs[:, i] = np.where(fin, -(local[i] + w), 0.0)
+    c = _panel(config, panel_density, *args, rhs_sym=rhs)
+    c[:4] += loads_derivatives(doublets, S, L, Xr)
+    return c
