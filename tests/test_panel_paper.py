@@ -129,13 +129,12 @@ def test_convergence_stage2(mach):
         assert b[k] == pytest.approx(a[k], rel=0.01), k
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="full stack, supersonic: not yet in the asymptotic range; Richardson estimates from "
-    "densities (1, 2) and (1.41, 2.83) differ by 3.8 % (CN_alpha), 2 % (C_mq) at M 2 (the "
-    "stage-2 fin wakes and Mach cones crossing the flare/stage-1 panels); M 0.5: <= 0.8 %",
-)
 def test_convergence_full_stack_supersonic():
+    # Richardson estimates from densities (1, 2) vs (1.41, 2.83) within 1 % (same criterion as
+    # stage 2). Measured at M 2: CN_alpha -0.02 %, C_mq +0.67 %, C_lp +0.17 %, C_l_delta1
+    # +0.21 % (flat body image before issue 3: 3.8 % CN_alpha, 2 % C_mq; the flat flare /
+    # stage-1 body panels carried the slowly converging part of the alpha load, now carried by
+    # the doublet body). C_l_delta2 (-7 near the roll reversal) moves 7.5 %, not gated.
     cfg = rp.paper_full_stack()
     a, b = _richardson(cfg, 2.0, 2.0, 2.65), _richardson(cfg, 2.0, 2.83, 2.65)
     for k in ("cna", "cmq", "clp", "cld0"):
