@@ -233,7 +233,10 @@ def build_table(
         "code_version": _version(),
         "method": (
             "cruciform constant-pressure panels (Woodward) on the two mean planes; supersonic "
-            "closed-form FP influence; subsonic: vortex-lattice equivalent in Goethert-scaled "
+            "closed-form FP influence, body of revolution by tangency-solved axial line "
+            "doublets (own load + upwash on the fins, flat body panels as interference "
+            "panels), Busemann 2nd-order fin factor; subsonic: vortex-lattice equivalent in "
+            "Goethert-scaled "
             "coordinates; slender line sources + 2nd-order pressure rule for body wave drag; "
             "Fleeman friction; Hoerner base pressure; transonic cubic Hermite over "
             f"{TRANSONIC_BAND}"
