@@ -60,6 +60,7 @@ __all__ = [
     "body_normal_force_distribution",
     "body_alone_derivatives",
     "doublet_upwash",
+    "linear_mach_limit",
 ]
 
 
@@ -121,8 +122,9 @@ def solve_body_doublets(
     X = _stations(config, n)
     R = config.radius(X)
     xi = X - beta * R
-    xi = np.maximum.accumulate(xi)  # steep flares (beta R' >= 1) clamped, as for the sources
-    xi[1:] = np.maximum(xi[1:], xi[:-1] + 1e-9 * config.length)
+    # steep flares (beta R' >= 1) clamped, strictly increasing (callers hold the Mach number at
+    # linear_mach_limit, as the pressure drag does)
+    xi = np.maximum.accumulate(xi + 1e-9 * config.length * np.arange(xi.size))
     # control stations: Mach-line foot at the middle of each segment (solve X - beta R(X) = ximid)
     ximid = 0.5 * (xi[1:] + xi[:-1])
     Xc = 0.5 * (X[1:] + X[:-1])
@@ -166,6 +168,13 @@ def solve_body_doublets(
     return BodyDoublets(
         float(mach), xi, np.concatenate([[0.0], m]), X, 2.0 * np.pi * Rc * u * factor
     )
+
+
+def linear_mach_limit(config: Configuration) -> float:
+    """Highest Mach number with beta * max(dR/dX) < 0.95 (supersonic line-singularity theory
+    applies to every forward-facing surface; the paper's 16-degree flare: M 3.45)."""
+    X = np.linspace(0.0, config.length, 4001)
+    return float(np.sqrt(1.0 + (0.95 / max(np.max(config.radius_slope(X)), 1e-12)) ** 2))
 
 
 def body_normal_force_distribution(config, mach, alpha_local, n=400, second_order=False):

@@ -31,7 +31,13 @@ from functools import lru_cache
 
 import numpy as np
 
-from .body_lift import doublet_upwash, incidence_problems, loads_derivatives, solve_body_doublets
+from .body_lift import (
+    doublet_upwash,
+    incidence_problems,
+    linear_mach_limit,
+    loads_derivatives,
+    solve_body_doublets,
+)
 from .fin_second_order import load_factor
 from .geometry import Configuration, build_mesh
 from .solve import solve_mach
@@ -81,8 +87,12 @@ def configuration_coefficients(
     if mach < 1.0:
         return _panel(config, panel_density, *args)
     S, L, Xr = reference_area, reference_length, reference_station
+    # above the flare's linear-theory limit the body solution is held there (as the pressure
+    # drag is)
+    m_body = min(mach, linear_mach_limit(config))
     doublets = [
-        solve_body_doublets(config, mach, a, second_order=False) for a in incidence_problems(L, Xr)
+        solve_body_doublets(config, m_body, a, second_order=False)
+        for a in incidence_problems(L, Xr)
     ]
     mesh = _mesh(config, float(panel_density))
     fin = mesh.kind >= 0
