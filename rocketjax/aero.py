@@ -31,6 +31,7 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
+from . import vec3
 from ._validate import _concrete
 
 _FIELDS_1D = (
@@ -106,29 +107,63 @@ class AeroTable(eqx.Module):
 
     def interpolate(self, mach):
         """All Mach-dependent coefficients at ``mach`` (dict of arrays), linear, clamped."""
-        grid = self.mach
-        n = grid.shape[0]
-        # One index search and one two-row slice of all coefficients stacked side by side
-        # (the stacking is loop-invariant inside a solve, so XLA hoists it).
-        columns = [getattr(self, name).reshape(n, -1) for name in _FIELDS_1D + _FIELDS_PER_FIN_SET]
-        packed = jnp.concatenate(columns, axis=1)
-        index = jnp.clip(jnp.searchsorted(grid, mach, method="compare_all") - 1, 0, n - 2)
-        rows = jax.lax.dynamic_slice_in_dim(packed, index, 2, axis=0)
-        lo, hi = jax.lax.dynamic_slice_in_dim(grid, index, 2)
-        weight = jnp.clip((mach - lo) / (hi - lo), 0.0, 1.0)
-        values = rows[0] * (1.0 - weight) + rows[1] * weight
+        columns = self.interpolate_columns(mach)
+        return {
+            name: value[0] if name in _FIELDS_1D else jnp.stack(value, axis=-1)
+            for name, value in columns.items()
+        }
+
+    def interpolate_columns(self, mach):
+        """As ``interpolate``, each coefficient as a list of its columns (one per fin set for
+        the per-fin-set fields), every entry shaped like ``mach``."""
+        values = _interpolate_packed(jnp.asarray(mach, dtype=float), jax.lax.stop_gradient(self))
         out = {}
         start = 0
-        for name, column in zip(_FIELDS_1D + _FIELDS_PER_FIN_SET, columns, strict=True):
-            width = column.shape[1]
-            piece = values[start : start + width]
-            out[name] = piece[0] if name in _FIELDS_1D else piece
+        for name in _FIELDS_1D + _FIELDS_PER_FIN_SET:
+            width = 1 if name in _FIELDS_1D else self.num_fin_sets
+            out[name] = [values[..., start + j] for j in range(width)]
             start += width
         return out
 
     def centre_of_pressure(self):
         """Centre-of-pressure station (m) at each Mach point."""
         return self.reference_station - self.m_y_alpha * self.reference_length / self.c_z_alpha
+
+
+def _packed_rows(table: AeroTable, mach):
+    """Bracketing rows of all coefficients side by side, their Mach values, and the weight."""
+    grid = table.mach
+    n = grid.shape[0]
+    packed = jnp.concatenate(
+        [getattr(table, name).reshape(n, -1) for name in _FIELDS_1D + _FIELDS_PER_FIN_SET], axis=1
+    )  # loop-invariant inside a solve: XLA hoists it
+    index = jnp.clip(jnp.searchsorted(grid, mach, method="compare_all") - 1, 0, n - 2)
+    low, high = packed[index], packed[index + 1]
+    mach_low, mach_high = grid[index], grid[index + 1]
+    return low, high, mach_low, mach_high
+
+
+def _interpolate_raw(mach, table):
+    low, high, mach_low, mach_high = _packed_rows(table, mach)
+    weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
+    return low + weight * (high - low)
+
+
+# The derivative in Mach is the segment's slope (zero where clamped), given directly: reverse
+# mode then needs one multiply-add instead of transposing the gather and the slices.
+@jax.custom_jvp
+def _interpolate_packed(mach, table):
+    return _interpolate_raw(mach, table)
+
+
+@_interpolate_packed.defjvp
+def _interpolate_packed_jvp(primals, tangents):
+    mach, table = primals
+    low, high, mach_low, mach_high = _packed_rows(table, mach)
+    weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
+    inside = (mach > table.mach[0]) & (mach < table.mach[-1])
+    slope = jnp.where(inside[..., None], (high - low) / (mach_high - mach_low)[..., None], 0.0)
+    return low + weight * (high - low), slope * tangents[0][..., None]
 
 
 def aero_loads(
@@ -145,53 +180,72 @@ def aero_loads(
 
     **Returns:** ``(force, moment, info)`` with ``info = {"alpha", "mach", "dynamic_pressure"}``.
     """
-    u = velocity_body[0]
-    cross = velocity_body.at[0].set(0.0)
-    cross_speed = jnp.sqrt(velocity_body[1] ** 2 + velocity_body[2] ** 2 + _TINY_SPEED**2)
-    speed2 = u**2 + cross_speed**2
+    force, moment, info = aero_loads_components(
+        table,
+        vec3.unstack(velocity_body),
+        vec3.unstack(omega_body),
+        density,
+        speed_of_sound,
+        [cant[k] for k in range(cant.shape[0])],
+        motor_on,
+    )
+    return vec3.stack(force), vec3.stack(moment), info
+
+
+def aero_loads_components(
+    table: AeroTable, velocity_body, omega_body, density, speed_of_sound, cant, motor_on
+):
+    """``aero_loads`` on tuples (``velocity_body``, ``omega_body``: 3-tuples of scalars;
+    ``cant``: a sequence of per-fin-set scalars); returns 3-tuples. See ``vec3`` for why."""
+    u, v_y, v_z = velocity_body
+    roll_rate, pitch_rate, yaw_rate = omega_body
+    cross_speed = jnp.sqrt(v_y * v_y + v_z * v_z + _TINY_SPEED**2)
+    speed2 = u * u + cross_speed * cross_speed
     speed = jnp.sqrt(speed2)
     alpha = jnp.arctan2(cross_speed, u)
-    alpha_per_cross_speed = alpha / cross_speed  # alpha e_perp = alpha_per_cross_speed * cross
+    alpha_per_cross_speed = alpha / cross_speed  # alpha e_perp = alpha_per_cross_speed * v_perp
     mach = speed / speed_of_sound
-    c = table.interpolate(mach)
-    half_rho_s = 0.5 * density * table.reference_area
+    c = table.interpolate_columns(mach)
+    area, length = table.reference_area, table.reference_length
+    half_rho_s = 0.5 * density * area
     dynamic_pressure = 0.5 * density * speed2
-    length = table.reference_length
 
     friction = (
         table.friction_factor
         * (dynamic_pressure + _TINY_PRESSURE) ** 0.8
         * ((mach + _TINY_SPEED) / table.friction_length) ** 0.2
     )
+    (c_x0_pressure,), (c_x0_base,), (c_xi_alpha,) = (
+        c["c_x0_pressure"],
+        c["c_x0_base"],
+        c["c_xi_alpha"],
+    )
     c_x_rest = (
-        c["c_x0_pressure"]
-        + c["c_x0_base"] * (1.0 - motor_on)
-        + c["c_xi_alpha"] * alpha**2
-        + jnp.sum(c["c_xi_delta"] * cant**2)
+        c_x0_pressure
+        + c_x0_base * (1.0 - motor_on)
+        + c_xi_alpha * alpha**2
+        + sum(ck * dk**2 for ck, dk in zip(c["c_xi_delta"], cant, strict=True))
     )
-    axial = -(table.reference_area * friction + dynamic_pressure * table.reference_area * c_x_rest)
+    axial = -(area * friction + dynamic_pressure * area * c_x_rest)
 
-    x_axis = jnp.array([1.0, 0.0, 0.0])
-    omega_cross = jnp.cross(x_axis, omega_body)
-    # q S l (l / 2V) = rho V S l^2 / 4: the rate terms carry V, not 1/V (finite at launch).
+    # x_b x omega = (0, -r, q); q S l (l / 2V) = rho V S l^2 / 4: the rate terms carry V, not
+    # 1/V (finite at launch).
     rate_scale = half_rho_s * speed * length / 2.0
-    normal = -(
-        half_rho_s * speed2 * c["c_z_alpha"] * alpha_per_cross_speed * cross
-        + rate_scale * c["c_z_omega"] * omega_cross
-    )
-    force = normal + axial * x_axis
+    lift = half_rho_s * speed2 * c["c_z_alpha"][0] * alpha_per_cross_speed
+    rate_force = rate_scale * c["c_z_omega"][0]
+    force = (axial, -(lift * v_y - rate_force * yaw_rate), -(lift * v_z + rate_force * pitch_rate))
 
-    pitch_axis = jnp.cross(cross, x_axis)  # |.| = |v_perp|; (0, v_z, -v_y)
-    omega_perp = omega_body.at[0].set(0.0)
+    # pitch axis v_perp x x_b = (0, v_z, -v_y)
+    pitching = half_rho_s * speed2 * length * c["m_y_alpha"][0] * alpha_per_cross_speed
+    damping = rate_scale * length * c["m_y_omega"][0]
     roll = (
-        half_rho_s * speed2 * length * jnp.sum(c["m_x_delta"] * cant)
-        + rate_scale * length * c["m_x_omega"] * omega_body[0]
+        half_rho_s
+        * speed2
+        * length
+        * sum(ck * dk for ck, dk in zip(c["m_x_delta"], cant, strict=True))
+        + rate_scale * length * c["m_x_omega"][0] * roll_rate
     )
-    moment = (
-        half_rho_s * speed2 * length * c["m_y_alpha"] * alpha_per_cross_speed * pitch_axis
-        + rate_scale * length * c["m_y_omega"] * omega_perp
-        + roll * x_axis
-    )
+    moment = (roll, pitching * v_z + damping * pitch_rate, -pitching * v_y + damping * yaw_rate)
     info = {"alpha": alpha, "mach": mach, "dynamic_pressure": dynamic_pressure}
     return force, moment, info
 
