@@ -2,6 +2,9 @@
 the forward batched call: time and peak memory, each measured in a fresh process.
 
     python benchmarks/bench_gradient.py
+
+Each of forward / gradient runs with the default spin sampling (141 dense samples per burn, as
+the sweep tables need) and with ``spin_samples=0`` (release points only: all the area needs).
 """
 
 import json
@@ -11,9 +14,10 @@ import sys
 import time
 
 MODES = ("forward", "gradient")
+SPIN_SAMPLES = (141, 0)
 
 
-def run(mode, draws=100, rtol=3e-5):
+def run(mode, spin_samples, draws=100, rtol=3e-5):
     import jax
     import jax.numpy as jnp
 
@@ -26,6 +30,7 @@ def run(mode, draws=100, rtol=3e-5):
     options = batch.BatchOptions(
         solver=rj.SolverOptions(rtol=rtol, atol=rtol, max_steps=50_000),
         block_size=draws,
+        spin_samples=spin_samples,
         progress=False,
     )
 
@@ -48,6 +53,7 @@ def run(mode, draws=100, rtol=3e-5):
     peak_mib = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
     return {
         "mode": mode,
+        "spin_samples": spin_samples,
         "draws": draws,
         "rtol": rtol,
         "first_call_s": first,
@@ -57,22 +63,33 @@ def run(mode, draws=100, rtol=3e-5):
 
 
 def main():
-    if len(sys.argv) > 1 and sys.argv[1] in MODES:
-        print(json.dumps(run(sys.argv[1])))
+    if len(sys.argv) > 2 and sys.argv[1] in MODES:
+        print(json.dumps(run(sys.argv[1], int(sys.argv[2]))))
         return
     results = {}
-    for mode in MODES:
-        out = subprocess.run(
-            [sys.executable, __file__, mode], capture_output=True, text=True, check=True
-        )
-        results[mode] = json.loads(out.stdout.strip().splitlines()[-1])
-        print(json.dumps(results[mode]), flush=True)
-    ratio = {
-        "time_ratio": results["gradient"]["warm_s"] / results["forward"]["warm_s"],
-        "peak_memory_ratio": results["gradient"]["peak_rss_mib"]
-        / results["forward"]["peak_rss_mib"],
-    }
-    print(json.dumps(ratio))
+    for spin in SPIN_SAMPLES:
+        for mode in MODES:
+            out = subprocess.run(
+                [sys.executable, __file__, mode, str(spin)],
+                capture_output=True,
+                text=True,
+                check=True,
+            )
+            results[mode, spin] = json.loads(out.stdout.strip().splitlines()[-1])
+            print(json.dumps(results[mode, spin]), flush=True)
+
+    def ratio(gradient, forward):
+        return {
+            "gradient": f"spin_samples={gradient[1]}",
+            "forward": f"spin_samples={forward[1]}",
+            "time_ratio": results[gradient]["warm_s"] / results[forward]["warm_s"],
+            "peak_memory_ratio": results[gradient]["peak_rss_mib"]
+            / results[forward]["peak_rss_mib"],
+        }
+
+    for spin in SPIN_SAMPLES:
+        print(json.dumps(ratio(("gradient", spin), ("forward", spin))))
+    print(json.dumps(ratio(("gradient", 0), ("forward", 141))))
 
 
 if __name__ == "__main__":
