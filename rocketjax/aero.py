@@ -116,7 +116,7 @@ class AeroTable(eqx.Module):
     def interpolate_columns(self, mach):
         """As ``interpolate``, each coefficient as a list of its columns (one per fin set for
         the per-fin-set fields), every entry shaped like ``mach``."""
-        values = _interpolate_packed(jnp.asarray(mach, dtype=float), jax.lax.stop_gradient(self))
+        values = _interpolate_packed(jnp.asarray(mach, dtype=float), self)
         out = {}
         start = 0
         for name in _FIELDS_1D + _FIELDS_PER_FIN_SET:
@@ -150,20 +150,42 @@ def _interpolate_raw(mach, table):
 
 
 # The derivative in Mach is the segment's slope (zero where clamped), given directly: reverse
-# mode then needs one multiply-add instead of transposing the gather and the slices.
+# mode then needs one multiply-add instead of transposing the gather and the slices. Tangents of
+# the table itself (sensitivities to the coefficients) go through ordinary AD.
 @jax.custom_jvp
 def _interpolate_packed(mach, table):
     return _interpolate_raw(mach, table)
 
 
-@_interpolate_packed.defjvp
+def _is_symbolic_zero(x):
+    return isinstance(x, jax.custom_derivatives.SymbolicZero)
+
+
 def _interpolate_packed_jvp(primals, tangents):
     mach, table = primals
+    mach_tangent, table_tangent = tangents
     low, high, mach_low, mach_high = _packed_rows(table, mach)
     weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
-    inside = (mach > table.mach[0]) & (mach < table.mach[-1])
-    slope = jnp.where(inside[..., None], (high - low) / (mach_high - mach_low)[..., None], 0.0)
-    return low + weight * (high - low), slope * tangents[0][..., None]
+    values = low + weight * (high - low)
+    tangent = jnp.zeros_like(values)
+    if not _is_symbolic_zero(mach_tangent):
+        inside = (mach > table.mach[0]) & (mach < table.mach[-1])
+        slope = jnp.where(inside[..., None], (high - low) / (mach_high - mach_low)[..., None], 0.0)
+        tangent = tangent + slope * mach_tangent[..., None]
+    leaves = jax.tree.leaves(table_tangent, is_leaf=_is_symbolic_zero)
+    if not all(_is_symbolic_zero(leaf) for leaf in leaves):
+        table_tangent = jax.tree.map(
+            lambda t, p: jnp.zeros_like(p) if _is_symbolic_zero(t) else t,
+            table_tangent,
+            table,
+            is_leaf=_is_symbolic_zero,
+        )
+        _, from_table = jax.jvp(lambda tb: _interpolate_raw(mach, tb), (table,), (table_tangent,))
+        tangent = tangent + from_table
+    return values, tangent
+
+
+_interpolate_packed.defjvp(_interpolate_packed_jvp, symbolic_zeros=True)
 
 
 def aero_loads(

@@ -178,6 +178,62 @@ def test_aerodynamic_signs_at_small_incidence():
     assert abs(float(m_eq[0])) < 1e-9 * float(m_cant[0])
 
 
+def test_aero_loads_gradients_match_finite_differences():
+    """The Mach interpolation carries a hand-given derivative (``custom_jvp``): check it, and the
+    table-entry sensitivities that go through ordinary AD, against central differences."""
+    import equinox as eqx
+
+    from rocketjax.aero import aero_loads
+
+    table = paper.paper_aero()[0]
+    weights = jnp.array([1.0, 2.0, 3.0, 0.5, -1.0, 2.0])
+
+    def scalar(table, velocity, omega, cant):
+        force, moment, _ = aero_loads(table, velocity, omega, 0.3, 300.0, cant, 0.0)
+        return jnp.dot(weights, jnp.concatenate([force, moment]))
+
+    args = (
+        table,
+        jnp.array([700.0, 5.0, -3.0]),
+        jnp.array([10.0, 0.2, -0.1]),
+        jnp.array([0.01, 0.002]),
+    )
+    grads = jax.grad(scalar, argnums=(0, 1, 2, 3))(*args)
+
+    def central(perturb, h):
+        return (scalar(*perturb(h)) - scalar(*perturb(-h))) / (2 * h)
+
+    for k in (1, 2, 3):
+        for i in range(args[k].shape[0]):
+
+            def perturb(h, k=k, i=i):
+                shifted = list(args)
+                shifted[k] = args[k].at[i].add(h)
+                return shifted
+
+            # step 1e-4 of O(1-700) arguments: truncation ~1e-9 relative, rounding ~1e-11
+            np.testing.assert_allclose(grads[k][i], central(perturb, 1e-4), rtol=1e-6)
+    row = int(jnp.searchsorted(table.mach, 700.0 / 300.0))  # the bracketing rows row-1, row
+    for name, index in (
+        ("m_y_alpha", (row,)),
+        ("c_x0_pressure", (row - 1,)),
+        ("m_x_delta", (row, 0)),
+    ):
+
+        def perturb(h, name=name, index=index):
+            leaf = getattr(table, name)
+            return [
+                eqx.tree_at(lambda t: getattr(t, name), table, leaf.at[index].add(h)),
+                *args[1:],
+            ]
+
+        # the outputs are linear in a table entry: central differences are exact up to rounding
+        np.testing.assert_allclose(
+            getattr(grads[0], name)[index], central(perturb, 1e-3), rtol=1e-7
+        )
+    assert float(grads[0].m_y_alpha[row]) != 0.0
+
+
 def test_loads_and_gradients_finite_at_zero_airspeed(synthetic_aero):
     from rocketjax.aero import aero_loads
 
