@@ -62,7 +62,7 @@ class SolverOptions(eqx.Module):
 
     def make_adjoint(self):
         """Reverse-mode adjoint: recursive checkpointing; ``checkpoints`` (per phase) trades
-        memory for recomputation (None: diffrax's default, ~log(max_steps)).
+        memory for recomputation (None: equinox's default, ~sqrt(2 max_steps) per phase).
         ``forward_mode=True`` gives ``diffrax.ForwardMode`` instead, for ``jax.jvp``/``jacfwd``
         (cheaper than reverse mode for a few parameters such as two cant angles)."""
         if self.forward_mode:

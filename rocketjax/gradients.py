@@ -4,8 +4,9 @@ pure function of the cant angles and any other continuous parameter, for ``jax.g
 The draws are held fixed (common random numbers: standardised ``MisalignmentDraws`` scaled by the
 distribution), the blocks of ``batch.solve_block`` run one after another under ``lax.map`` on one
 device (reverse mode through ``shard_map`` is not supported by diffrax/equinox here), and each
-solve uses diffrax's ``RecursiveCheckpointAdjoint``, whose memory grows with log(max_steps) per
-block rather than with the number of steps.
+solve uses diffrax's ``RecursiveCheckpointAdjoint``, whose memory is a fixed number of
+checkpoints per phase (equinox's default ~sqrt(2 max_steps): 316 for 50,000 steps), not the
+number of steps taken.
 
 The derivative is that of the discretised statistic actually computed — ripple included: with a
 finite set of draws the area oscillates with cant by ~1 % (the roll angle accumulated by burnout
