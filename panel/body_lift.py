@@ -51,7 +51,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .drag import supersonic_source_velocities
+from .drag import segment_slope_matrix, supersonic_source_velocities
 from .geometry import Configuration
 
 __all__ = [
@@ -148,13 +148,7 @@ def solve_body_doublets(
     # per unit segment slope m'_k: u = dF/dX, v = dF/dr
     Uk = -(ta * invS(ta) - tb * invS(tb)) / r2
     Vk = (Sa - Sb) / (r2 * Rc[:, None]) + beta * beta * (invS(ta) - invS(tb)) / (2.0 * np.pi)
-    # m' = D m with m = (0, m_1 .. m_n)
-    dxi = np.diff(xi)
-    nseg = dxi.size
-    Dm = np.zeros((nseg, nseg))
-    idx = np.arange(nseg)
-    Dm[idx, idx] = 1.0 / dxi
-    Dm[idx[1:], idx[1:] - 1] = -1.0 / dxi[1:]
+    Dm = segment_slope_matrix(xi)  # m' = D m with m = (0, m_1 .. m_n)
     A = (Rpc[:, None] * Uk - Vk) @ Dm
     m = np.linalg.solve(A, np.asarray(alpha_local(Xc), float) * np.ones_like(Xc))
     u = Uk @ (Dm @ m)

@@ -85,6 +85,18 @@ def friction_factor(config: Configuration, reference_area: float) -> tuple[float
     return 0.053 * FLEEMAN_UNIT_FACTOR**0.2 * ld_eff, config.length
 
 
+def segment_slope_matrix(xi):
+    """``D`` with ``q' = D q`` for a piecewise-linear strength on the stations ``xi`` that is
+    zero at ``xi[0]``: ``q = (0, q_1 .. q_n)``, ``q'_k = (q_{k+1} - q_k) / (xi_{k+1} - xi_k)``."""
+    dxi = np.diff(xi)
+    nseg = dxi.size
+    D = np.zeros((nseg, nseg))
+    idx = np.arange(nseg)
+    D[idx, idx] = 1.0 / dxi
+    D[idx[1:], idx[1:] - 1] = -1.0 / dxi[1:]
+    return D
+
+
 def supersonic_source_velocities(config: Configuration, mach: float, n=500):
     """Supersonic line sources solved from surface tangency (Woodward's body model).
 
@@ -127,13 +139,7 @@ def supersonic_source_velocities(config: Configuration, mach: float, n=500):
 
     Vm = (S(t_a) - S(t_b)) / (2.0 * np.pi * Rc[:, None])
     Um = -(acosh_c(t_a) - acosh_c(t_b)) / (2.0 * np.pi)
-    dxi = np.diff(xi)
-    # q' = D q, q = (0, q_1..q_n): D[k, k] = 1/dxi_k (for q_{k+1}), D[k, k-1] = -1/dxi_k
-    nseg = dxi.size
-    D = np.zeros((nseg, nseg))
-    idx = np.arange(nseg)
-    D[idx, idx] = 1.0 / dxi
-    D[idx[1:], idx[1:] - 1] = -1.0 / dxi[1:]
+    D = segment_slope_matrix(xi)
     Amat = (Vm - Rpc[:, None] * Um) @ D
     q = np.linalg.solve(Amat, Rpc)
     u = Um @ (D @ q)
