@@ -31,7 +31,6 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from . import vec3
 from ._validate import _concrete
 
 _FIELDS_1D = (
@@ -130,8 +129,9 @@ class AeroTable(eqx.Module):
         return self.reference_station - self.m_y_alpha * self.reference_length / self.c_z_alpha
 
 
-def _packed_rows(table: AeroTable, mach):
-    """Bracketing rows of all coefficients side by side, their Mach values, and the weight."""
+def _bracket(table: AeroTable, mach):
+    """Bracketing rows of all coefficients side by side, their Mach values, and the clamped
+    weight of the upper row."""
     grid = table.mach
     n = grid.shape[0]
     packed = jnp.concatenate(
@@ -140,12 +140,12 @@ def _packed_rows(table: AeroTable, mach):
     index = jnp.clip(jnp.searchsorted(grid, mach, method="compare_all") - 1, 0, n - 2)
     low, high = packed[index], packed[index + 1]
     mach_low, mach_high = grid[index], grid[index + 1]
-    return low, high, mach_low, mach_high
+    weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
+    return low, high, mach_low, mach_high, weight
 
 
 def _interpolate_raw(mach, table):
-    low, high, mach_low, mach_high = _packed_rows(table, mach)
-    weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
+    low, high, _, _, weight = _bracket(table, mach)
     return low + weight * (high - low)
 
 
@@ -164,8 +164,7 @@ def _is_symbolic_zero(x):
 def _interpolate_packed_jvp(primals, tangents):
     mach, table = primals
     mach_tangent, table_tangent = tangents
-    low, high, mach_low, mach_high = _packed_rows(table, mach)
-    weight = jnp.clip((mach - mach_low) / (mach_high - mach_low), 0.0, 1.0)[..., None]
+    low, high, mach_low, mach_high, weight = _bracket(table, mach)
     values = low + weight * (high - low)
     tangent = jnp.zeros_like(values)
     if not _is_symbolic_zero(mach_tangent):
@@ -204,21 +203,37 @@ def aero_loads(
     """
     force, moment, info = aero_loads_components(
         table,
-        vec3.unstack(velocity_body),
-        vec3.unstack(omega_body),
+        _components(velocity_body),
+        _components(omega_body),
         density,
         speed_of_sound,
-        [cant[k] for k in range(cant.shape[0])],
+        _components(cant),
         motor_on,
     )
-    return vec3.stack(force), vec3.stack(moment), info
+    return jnp.stack(force), jnp.stack(moment), info
+
+
+def _components(vector):
+    """The entries of a 1-D array as a tuple of scalars, by ``split``: its reverse-mode
+    transpose is one concatenate, where entry-by-entry indexing transposes to a pad and an add
+    per entry (see ``aero_loads_components``)."""
+    if vector.shape[0] == 0:  # a rocket without fin sets: no cant angles
+        return ()
+    return tuple(part[0] for part in jnp.split(vector, vector.shape[0]))
 
 
 def aero_loads_components(
     table: AeroTable, velocity_body, omega_body, density, speed_of_sound, cant, motor_on
 ):
     """``aero_loads`` on tuples (``velocity_body``, ``omega_body``: 3-tuples of scalars;
-    ``cant``: a sequence of per-fin-set scalars); returns 3-tuples. See ``vec3`` for why."""
+    ``cant``: a sequence of per-fin-set scalars); returns 3-tuples.
+
+    Why tuples: under ``vmap`` over a block a ``(3,)`` vector is a ``(B, 3)`` array, and its
+    component slices, ``cross`` and ``.at[].set`` transpose in reverse mode into pads and adds
+    that XLA on CPU runs as many small kernels; on ``(B,)`` scalars the same arithmetic
+    differentiates into a few fused loops. Measured on 100 members (five runs): 9-11 us forward
+    and 27-38 us for value + VJP, against 14.9 and 95 us for the ``(3,)``-array form
+    (``benchmarks/RESULTS.md``)."""
     u, v_y, v_z = velocity_body
     roll_rate, pitch_rate, yaw_rate = omega_body
     cross_speed = jnp.sqrt(v_y * v_y + v_z * v_z + _TINY_SPEED**2)
@@ -237,15 +252,10 @@ def aero_loads_components(
         * (dynamic_pressure + _TINY_PRESSURE) ** 0.8
         * ((mach + _TINY_SPEED) / table.friction_length) ** 0.2
     )
-    (c_x0_pressure,), (c_x0_base,), (c_xi_alpha,) = (
-        c["c_x0_pressure"],
-        c["c_x0_base"],
-        c["c_xi_alpha"],
-    )
     c_x_rest = (
-        c_x0_pressure
-        + c_x0_base * (1.0 - motor_on)
-        + c_xi_alpha * alpha**2
+        c["c_x0_pressure"][0]
+        + c["c_x0_base"][0] * (1.0 - motor_on)
+        + c["c_xi_alpha"][0] * alpha**2
         + sum(ck * dk**2 for ck, dk in zip(c["c_xi_delta"], cant, strict=True))
     )
     axial = -(area * friction + dynamic_pressure * area * c_x_rest)
