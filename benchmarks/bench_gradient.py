@@ -1,11 +1,19 @@
 """Benchmark: reverse-mode gradient of the 95 % ellipse area (100 draws, one cant cell) against
 the forward batched call: time and peak memory, each measured in a fresh process.
 
-    python benchmarks/bench_gradient.py            # all cores
-    python benchmarks/bench_gradient.py --pinned   # and again pinned to one core (taskset -c 0)
+    python benchmarks/bench_gradient.py              # all cores
+    python benchmarks/bench_gradient.py --pinned     # and again pinned to one core (taskset -c 0)
+    python benchmarks/bench_gradient.py --variants   # and the variants below
 
 Each of forward / gradient runs with the default spin sampling (141 dense samples per burn, as
 the sweep tables need) and with ``spin_samples=0`` (release points only: all the area needs).
+Memory is given twice: the process's peak RSS (which includes the compiler's own peak) and
+XLA's buffer plan of the compiled call (``memory_analysis().temp_size_in_bytes``: the run-time
+buffers of the computation itself).
+
+``--variants`` (release points only, each against its own forward call): other checkpoint counts
+per phase, all draws of a larger sample in one block, and forward mode (``jax.jacfwd`` over the
+two cant angles with ``SolverOptions(forward_mode=True)``).
 """
 
 import json
@@ -15,11 +23,20 @@ import subprocess
 import sys
 import time
 
-MODES = ("forward", "gradient")
+MODES = ("forward", "gradient", "jacfwd")
 SPIN_SAMPLES = (141, 0)
+VARIANTS = (
+    {"checkpoints": 32},
+    {"checkpoints": 128},
+    {"checkpoints": 700},
+    {"checkpoints": 1500},
+    {"draws": 400},
+    {"draws": 1600},
+    {"mode": "jacfwd"},
+)
 
 
-def run(mode, spin_samples, draws=100, rtol=3e-5):
+def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
     import jax
     import jax.numpy as jnp
 
@@ -30,7 +47,13 @@ def run(mode, spin_samples, draws=100, rtol=3e-5):
     distribution = sampling.paper_distribution()
     sample = sampling.draw(jax.random.key(0), draws, distribution)
     options = batch.BatchOptions(
-        solver=rj.SolverOptions(rtol=rtol, atol=rtol, max_steps=50_000),
+        solver=rj.SolverOptions(
+            rtol=rtol,
+            atol=rtol,
+            max_steps=50_000,
+            checkpoints=checkpoints,
+            forward_mode=mode == "jacfwd",
+        ),
         block_size=draws,
         spin_samples=spin_samples,
         progress=False,
@@ -41,7 +64,8 @@ def run(mode, spin_samples, draws=100, rtol=3e-5):
             mission, jnp.radians(cant_deg), sample, distribution, options
         )["area"]
 
-    fn = jax.jit(area if mode == "forward" else jax.grad(area))
+    derivative = {"forward": None, "gradient": jax.grad, "jacfwd": jax.jacfwd}[mode]
+    fn = jax.jit(area if derivative is None else derivative(area))
     cant = jnp.array([0.5, 0.1])
     start = time.perf_counter()
     # XLA's buffer plan of the compiled call: the run-time memory of the computation itself
@@ -60,6 +84,7 @@ def run(mode, spin_samples, draws=100, rtol=3e-5):
         "mode": mode,
         "spin_samples": spin_samples,
         "draws": draws,
+        "checkpoints": checkpoints,
         "rtol": rtol,
         "first_call_s": first,
         "warm_s": times[1],
@@ -68,45 +93,58 @@ def run(mode, spin_samples, draws=100, rtol=3e-5):
     }
 
 
+def child(prefix, mode, spin, draws=100, checkpoints=None):
+    command = [*prefix, sys.executable, __file__, mode, str(spin), str(draws), str(checkpoints)]
+    out = subprocess.run(command, capture_output=True, text=True, check=True)
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def ratio(label, gradient, forward):
+    return {
+        "cores": label,
+        "gradient": {k: gradient[k] for k in ("mode", "spin_samples", "draws", "checkpoints")},
+        "forward": {k: forward[k] for k in ("spin_samples", "draws")},
+        "time_ratio": gradient["warm_s"] / forward["warm_s"],
+        "peak_memory_ratio": gradient["peak_rss_mib"] / forward["peak_rss_mib"],
+        "xla_temp_memory_ratio": gradient["xla_temp_mib"] / forward["xla_temp_mib"],
+    }
+
+
 def measure(prefix, label):
     results = {}
     for spin in SPIN_SAMPLES:
-        for mode in MODES:
-            out = subprocess.run(
-                [*prefix, sys.executable, __file__, mode, str(spin)],
-                capture_output=True,
-                text=True,
-                check=True,
-            )
-            results[mode, spin] = json.loads(out.stdout.strip().splitlines()[-1])
+        for mode in ("forward", "gradient"):
+            results[mode, spin] = child(prefix, mode, spin)
             print(json.dumps({"cores": label, **results[mode, spin]}), flush=True)
-
-    def ratio(gradient, forward):
-        return {
-            "cores": label,
-            "gradient": f"spin_samples={gradient[1]}",
-            "forward": f"spin_samples={forward[1]}",
-            "time_ratio": results[gradient]["warm_s"] / results[forward]["warm_s"],
-            "peak_memory_ratio": results[gradient]["peak_rss_mib"]
-            / results[forward]["peak_rss_mib"],
-            "xla_temp_memory_ratio": results[gradient]["xla_temp_mib"]
-            / results[forward]["xla_temp_mib"],
-        }
-
     for spin in SPIN_SAMPLES:
-        print(json.dumps(ratio(("gradient", spin), ("forward", spin))))
-    print(json.dumps(ratio(("gradient", 0), ("forward", 141))))
+        print(json.dumps(ratio(label, results["gradient", spin], results["forward", spin])))
+    print(json.dumps(ratio(label, results["gradient", 0], results["forward", 141])))
+
+
+def measure_variants():
+    forward = {100: child([], "forward", 0)}
+    for variant in VARIANTS:
+        draws = variant.get("draws", 100)
+        if draws not in forward:
+            forward[draws] = child([], "forward", 0, draws)
+        result = child([], variant.get("mode", "gradient"), 0, draws, variant.get("checkpoints"))
+        print(json.dumps({"cores": "all cores", **result}), flush=True)
+        print(json.dumps(ratio("all cores", result, forward[draws])), flush=True)
 
 
 def main():
     if len(sys.argv) > 2 and sys.argv[1] in MODES:
-        print(json.dumps(run(sys.argv[1], int(sys.argv[2]))))
+        mode, spin, draws, checkpoints = sys.argv[1:5]
+        checkpoints = None if checkpoints == "None" else int(checkpoints)
+        print(json.dumps(run(mode, int(spin), int(draws), checkpoints)))
         return
     measure([], "all cores")
     if "--pinned" in sys.argv:
         if not shutil.which("taskset"):
             raise SystemExit("--pinned needs taskset (Linux util-linux)")
         measure(["taskset", "-c", "0"], "pinned to core 0")
+    if "--variants" in sys.argv:
+        measure_variants()
 
 
 if __name__ == "__main__":

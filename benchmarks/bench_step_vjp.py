@@ -9,7 +9,8 @@ printed, in µs:
 * ``rhs_vjp``: its value and VJP (``jax.vjp``, one cotangent);
 * ``rhs_jvp2``: its value and two tangents (``jax.vmap`` of ``jax.jvp``), what forward-mode
   sensitivities of (δ1, δ2) cost;
-* ``step_forward``: one diffrax Tsit5 step (six new stages);
+* ``step_forward``: one diffrax Tsit5 step (its first stage recomputed, then six new
+  stages: seven right-hand sides);
 * ``step_vjp_diffrax``: value and VJP of that step, stages in diffrax's checkpointed stage loop;
 * ``step_vjp_unrolled``: the same Tsit5 step written straight-line (Python loop over stages);
 * ``step_vjp_reverse_stage_loop``: a ``jax.custom_vjp`` whose backward walks the stages in
