@@ -28,9 +28,12 @@ import numpy as np
 from jax.sharding import Mesh, NamedSharding, PartitionSpec
 from jaxtyping import Array, Bool, Float
 
+from ._validate import check_range
 from .dynamics import initial_state, outputs, vector_field
 from .flight import SolverOptions
+from .geometry import MAX_CANT
 from .mission import Mission
+from .motor import MAX_MISALIGNMENT
 
 
 class BatchOptions(eqx.Module):
@@ -195,6 +198,25 @@ def _cached_solver(options: BatchOptions):
     return _SOLVER_CACHE[key]
 
 
+def _check_batch_inputs(mission: Mission, cants, phi, theta):
+    rocket = mission.rocket
+    n_fin_sets = len(rocket.fin_sets)
+    if cants.ndim != 2 or cants.shape[1] != n_fin_sets:
+        raise ValueError(
+            f"run_batch: cants has shape {cants.shape}; expected (cells, {n_fin_sets}), one "
+            "column per fin set"
+        )
+    for name, value in (("phi", phi), ("theta", theta)):
+        if value.ndim != 2 or value.shape[1] != rocket.num_stages:
+            raise ValueError(
+                f"run_batch: {name} has shape {value.shape}; expected (draws, "
+                f"{rocket.num_stages}), one column per stage"
+            )
+    check_range("run_batch", "cants", cants, -MAX_CANT, MAX_CANT, unit="rad")
+    check_range("run_batch", "phi", phi, -MAX_MISALIGNMENT, MAX_MISALIGNMENT, unit="rad")
+    check_range("run_batch", "theta", theta, unit="rad")
+
+
 def run_batch(mission: Mission, cants, phi, theta, options: BatchOptions | None = None):
     """Integrate every (cant cell, draw) pair.
 
@@ -211,6 +233,7 @@ def run_batch(mission: Mission, cants, phi, theta, options: BatchOptions | None 
     # (an all-to-all there can hit XLA's CPU rendezvous timeout when the machine is overloaded).
     cants = np.atleast_2d(np.asarray(cants, dtype=float))
     phi, theta = np.asarray(phi, dtype=float), np.asarray(theta, dtype=float)
+    _check_batch_inputs(mission, cants, phi, theta)
     n_cells, n_draws = cants.shape[0], phi.shape[0]
     block = min(options.block_size, n_draws)
     blocks_per_cell = math.ceil(n_draws / block)

@@ -7,6 +7,8 @@ import time
 
 import numpy as np
 
+from .cli_checks import check_arguments
+
 
 def _use_all_cores():
     """One JAX CPU device per core, so batched work is spread over all of them (must run before
@@ -17,6 +19,24 @@ def _use_all_cores():
 
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
         jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
+
+
+def _json_safe(value):
+    """Non-finite floats become null (strict JSON); -0.0 prints as 0.0."""
+    if isinstance(value, dict):
+        return {k: _json_safe(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_safe(v) for v in value]
+    if isinstance(value, float | np.floating):
+        return float(value) + 0.0 if np.isfinite(value) else None
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
+def _print_json(obj) -> None:
+    json.dump(_json_safe(obj), sys.stdout, allow_nan=False)
+    sys.stdout.write("\n")
 
 
 def _validate(args) -> int:
@@ -52,8 +72,7 @@ def _validate(args) -> int:
                 "run_s": warm,
             },
         }
-        json.dump(out, sys.stdout)
-        sys.stdout.write("\n")
+        _print_json(out)
         return 0
     p, v, w = (np.asarray(x)[-1] for x in (flight.position_G, flight.velocity_G, flight.omega_b))
     print("Sect. 2.3.2 validation case: 70 kg, 20 kg grain, 20 kN for 2.0 s, vertical launch,")
@@ -88,10 +107,16 @@ def _fly(args) -> int:
     elapsed = time.perf_counter() - start
     summary = nominal.summarise(mission, flight)
     summary["solver"].update(name=args.solver, rtol=args.rtol, wall_time_s=elapsed)
+    summary["inputs"] = {
+        f"{name}_deg": getattr(args, name)
+        for name in ("cant1", "cant2", "phi1", "theta1", "phi2", "theta2")
+    }
     if args.json:
-        json.dump(summary, sys.stdout)
-        sys.stdout.write("\n")
-        return 0 if summary["solver"]["status"] == "success" else 1
+        _print_json(summary)
+        if summary["solver"]["status"] != "success":
+            print(f"rocketjax fly: solver status {summary['solver']['status']}", file=sys.stderr)
+            return 1
+        return 0
     flight.check()
     from .plots import plot_flight
 
@@ -150,8 +175,6 @@ def _area_gradient(args, mission) -> dict:
     from .gradients import area_and_gradient_per_degree
     from .sampling import draw, paper_distribution
 
-    if args.misaligned != "both":
-        raise SystemExit("--grad is implemented for --misaligned both")
     distribution = paper_distribution(mission.rocket.num_stages)
     draws = draw(jax.random.key(args.seed), args.draws, distribution)
     options = BatchOptions(
@@ -185,12 +208,22 @@ def _dispersion(args) -> int:
         options=_batch_options(args),
     )
     elapsed = time.perf_counter() - start
-    result = cells[0]
+    result = {
+        "inputs": {
+            "cant1_deg": args.cant1,
+            "cant2_deg": args.cant2,
+            "draws": args.draws,
+            "seed": args.seed,
+            "misaligned": args.misaligned,
+            "solver": args.solver,
+            "rtol": args.rtol,
+        },
+        **cells[0],
+    }
     if args.grad:
         result["grad"] = _area_gradient(args, mission)
     if args.json:
-        json.dump(result, sys.stdout)
-        sys.stdout.write("\n")
+        _print_json(result)
         return 0
     from .plots import plot_release_points
 
@@ -238,7 +271,7 @@ def _sweep(args) -> int:
         dict(cell, cant1_deg=c1, cant2_deg=c2) for (c1, c2), cell in zip(grid, cells, strict=True)
     ]
     if args.json:
-        json.dump(
+        _print_json(
             {
                 "draws": args.draws,
                 "seed": args.seed,
@@ -246,13 +279,12 @@ def _sweep(args) -> int:
                 "cant2_deg": args.cant2,
                 "cells": rows,
                 "wall_time_s": elapsed,
-            },
-            sys.stdout,
+            }
         )
-        sys.stdout.write("\n")
         return 0
     reference = rows[0]["ellipse"]["area_km2"]
-    print(f"{len(grid)} cells x {args.draws} draws in one batched call: {elapsed:.1f} s")
+    print(f"{len(grid)} cells x {args.draws} draws, batched: {elapsed:.1f} s (compile included)")
+    print("norm. = area / area of the first cell")
     print(
         f"{'δ1 (°)':>7} {'δ2 (°)':>7} {'area km²':>9} {'norm.':>6} {'alt. km':>8} "
         f"{'ω1 rad/s':>9} {'ω2 rad/s':>9} {'failed':>6}"
@@ -270,27 +302,33 @@ def _sweep(args) -> int:
 
 def _optimize(args) -> int:
     from . import paper
+    from .batch import BatchOptions
+    from .flight import SolverOptions
     from .optimize import optimize_cant
 
-    start = [float(v) for v in args.start.split(",")]
-    if len(start) != 2:
-        raise SystemExit(f"--start expects DEG,DEG, got {args.start!r}")
     log = (lambda *a, **k: print(*a, file=sys.stderr, **k)) if args.json else print
-    result = optimize_cant(
-        paper.paper_mission(),
-        start,
-        (args.max_spin1, args.max_spin2),
-        args.draws,
-        args.seed,
-        args.iterations,
-        args.learning_rate,
-        log=log,
+    options = BatchOptions(
+        solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
+        block_size=min(args.draws, 100),
+        progress=False,
     )
-    if args.json:
-        json.dump(
-            {k: v for k, v in result.items() if k != "path"} | {"path": result["path"]}, sys.stdout
+    try:
+        result = optimize_cant(
+            paper.paper_mission(),
+            args.start,
+            (args.max_spin1, args.max_spin2),
+            args.draws,
+            args.seed,
+            args.iterations,
+            args.learning_rate,
+            options=options,
+            log=log,
         )
-        sys.stdout.write("\n")
+    except RuntimeError as error:
+        print(f"rocketjax optimize: {error}", file=sys.stderr)
+        return 1
+    if args.json:
+        _print_json({k: v for k, v in result.items() if k != "path"} | {"path": result["path"]})
         return 0
     print(
         f"best: δ1 {result['cant1_deg']:.4f}°, δ2 {result['cant2_deg']:.4f}°, area "
@@ -307,12 +345,46 @@ def _reproduce(args) -> int:
     return 0
 
 
-def _add_batch_arguments(parser):
-    parser.add_argument("--draws", type=int, default=100, help="Monte Carlo draws (default 100)")
-    parser.add_argument("--seed", type=int, default=0, help="jax.random seed (default 0)")
-    parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
-    parser.add_argument("--rtol", type=float, default=3e-5, help="rtol = atol (default 3e-5)")
+EXPLICIT_SOLVERS = ["tsit5", "dopri5", "dopri8"]
+SOLVERS = [*EXPLICIT_SOLVERS, "kvaerno5"]
+CANT_RANGE = "|cant| <= 10"
+
+
+def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
+    parser.add_argument(
+        "--solver",
+        default="tsit5",
+        choices=solvers,
+        help="integrator (default tsit5"
+        + ("; kvaerno5: the stiff ESDIRK, slower)" if "kvaerno5" in solvers else ")"),
+    )
+    parser.add_argument(
+        "--rtol",
+        type=float,
+        default=rtol,
+        help=f"relative = absolute tolerance of the adaptive step, in (0, 1) (default {rtol:g})",
+    )
+
+
+def _add_batch_arguments(parser, draws_help="Monte Carlo draws, >= 3 (default 100)"):
+    parser.add_argument("--draws", type=int, default=100, help=draws_help)
+    parser.add_argument(
+        "--seed", type=int, default=0, help="jax.random seed of the draws (default 0)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout (no plots)"
+    )
+
+
+def _add_cant_arguments(parser):
+    for k in (1, 2):
+        parser.add_argument(
+            f"--cant{k}",
+            type=float,
+            default=0.0,
+            metavar="DEG",
+            help=f"stage-{k} fin cant, degrees, {CANT_RANGE} (default 0)",
+        )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -321,95 +393,132 @@ def build_parser() -> argparse.ArgumentParser:
         description="JAX 6-DOF simulator of multi-stage solid sounding rockets (SI units).",
     )
     commands = parser.add_subparsers(dest="command", required=True)
-    validate = commands.add_parser(
-        "validate", help="run the paper's Sect. 2.3.2 dynamics validation case"
-    )
-    validate.add_argument("--json", action="store_true", help="print one JSON object")
-    validate.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
-    validate.add_argument("--rtol", type=float, default=1e-10, help="rtol = atol of the solver")
-    validate.set_defaults(handler=_validate)
 
-    fly = commands.add_parser("fly", help="fly the paper rocket with the panel-method tables")
-    for name, help_text in [
-        ("cant1", "stage-1 fin cant"),
-        ("cant2", "stage-2 fin cant"),
-        ("phi1", "stage-1 thrust misalignment"),
-        ("theta1", "stage-1 misalignment azimuth"),
-        ("phi2", "stage-2 thrust misalignment"),
-        ("theta2", "stage-2 misalignment azimuth"),
-    ]:
+    def command(name, handler, **kwargs):
+        sub = commands.add_parser(name, **kwargs)
+        sub.set_defaults(handler=handler, subparser=sub)
+        return sub
+
+    validate = command(
+        "validate", _validate, help="run the paper's Sect. 2.3.2 dynamics validation case"
+    )
+    validate.add_argument("--json", action="store_true", help="print one JSON object on stdout")
+    _add_solver_arguments(validate, rtol=1e-10)
+
+    fly = command(
+        "fly",
+        _fly,
+        help="fly the paper rocket with the panel-method tables",
+        description="One flight of the paper rocket. Without --json: a readable summary and "
+        "one PNG figure (altitude, downrange and lateral position, speed, spin rate vs time) "
+        "in --out.",
+    )
+    _add_cant_arguments(fly)
+    for k in (1, 2):
         fly.add_argument(
-            f"--{name}",
+            f"--phi{k}",
             type=float,
             default=0.0,
             metavar="DEG",
-            help=f"{help_text}, degrees (default 0)",
+            help=f"stage-{k} thrust misalignment angle, degrees, |phi| <= 10 (default 0)",
         )
-    fly.add_argument("--json", action="store_true", help="print one JSON object")
-    fly.add_argument("--out", default="out", help="folder for the PNG plots (default ./out)")
-    fly.add_argument("--solver", default="tsit5", choices=["tsit5", "dopri8", "kvaerno5"])
-    fly.add_argument("--rtol", type=float, default=1e-8, help="rtol = atol of the solver")
-    fly.set_defaults(handler=_fly)
+        fly.add_argument(
+            f"--theta{k}",
+            type=float,
+            default=0.0,
+            metavar="DEG",
+            help=f"stage-{k} misalignment azimuth, degrees (default 0)",
+        )
+    fly.add_argument(
+        "--json", action="store_true", help="print one JSON object on stdout (no plots)"
+    )
+    fly.add_argument("--out", default="out", help="folder for the PNG figure (default ./out)")
+    _add_solver_arguments(fly, rtol=1e-8)
 
-    disp = commands.add_parser("dispersion", help="Monte Carlo dispersion of one cant cell")
+    disp = command("dispersion", _dispersion, help="Monte Carlo dispersion of one cant cell")
+    _add_cant_arguments(disp)
     _add_batch_arguments(disp)
-    disp.add_argument("--cant1", type=float, default=0.0, metavar="DEG")
-    disp.add_argument("--cant2", type=float, default=0.0, metavar="DEG")
+    _add_solver_arguments(disp, rtol=3e-5)
     disp.add_argument(
         "--misaligned",
         default="both",
         choices=["both", "1", "2"],
-        help="which stages' thrust is misaligned",
+        help="which stages' thrust is misaligned (default both)",
     )
     disp.add_argument("--out", default="out", help="folder for the PNG (default ./out)")
     disp.add_argument(
         "--grad",
         action="store_true",
-        help="add d(area)/d(cant1, cant2) in km²/deg (reverse-mode AD)",
+        help="add d(area)/d(cant1, cant2) in km²/deg (reverse-mode AD; draws <= 100 or a "
+        "multiple of 100)",
     )
-    disp.set_defaults(handler=_dispersion)
 
-    opt = commands.add_parser("optimize", help="gradient-based cant tuning under spin limits")
-    _add_batch_arguments(opt)
-    opt.add_argument("--max-spin1", type=float, default=26.0, metavar="RAD_S")
-    opt.add_argument("--max-spin2", type=float, default=26.0, metavar="RAD_S")
-    opt.add_argument("--start", default="0.3,0.05", metavar="DEG,DEG")
-    opt.add_argument("--iterations", type=int, default=30)
-    opt.add_argument("--learning-rate", type=float, default=0.01, metavar="DEG")
-    opt.set_defaults(handler=_optimize)
+    opt = command(
+        "optimize",
+        _optimize,
+        help="gradient-based cant tuning under spin limits",
+        description="Minimise the 95 % ellipse area over (cant1, cant2) with optax Adam, under "
+        "the mean max spin limits. Runs on one CPU device (reverse mode does not go through "
+        "the multi-device batch). With --json the per-iteration log goes to stderr.",
+    )
+    _add_batch_arguments(
+        opt, "draws of the smooth objective, even, >= 4; <= 100 or a multiple of 100 (default 100)"
+    )
+    _add_solver_arguments(opt, rtol=1e-6, solvers=EXPLICIT_SOLVERS)
+    for k in (1, 2):
+        opt.add_argument(
+            f"--max-spin{k}",
+            type=float,
+            default=26.0,
+            metavar="RAD_S",
+            help=f"limit on the mean max spin in burn {k}, rad/s, > 0 (default 26)",
+        )
+    opt.add_argument(
+        "--start",
+        default="0.3,0.05",
+        metavar="DEG,DEG",
+        help="starting (cant1, cant2), degrees, each in [0, 10] (default 0.3,0.05)",
+    )
+    opt.add_argument(
+        "--iterations", type=int, default=30, help="Adam iterations, >= 1 (default 30)"
+    )
+    opt.add_argument(
+        "--learning-rate",
+        type=float,
+        default=0.01,
+        metavar="DEG",
+        help="Adam step size, degrees, > 0 (default 0.01)",
+    )
 
     paper_grid = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
-    sweep = commands.add_parser("sweep", help="dispersion over a cant grid in one batched call")
+    sweep = command("sweep", _sweep, help="dispersion over a cant grid in one batched call")
     _add_batch_arguments(sweep)
-    sweep.add_argument(
-        "--cant1",
-        type=_degrees_list,
-        default=paper_grid,
-        metavar="LIST",
-        help="comma-separated stage-1 cants, degrees (default 0,0.1,...,0.5)",
-    )
-    sweep.add_argument(
-        "--cant2",
-        type=_degrees_list,
-        default=paper_grid,
-        metavar="LIST",
-        help="comma-separated stage-2 cants, degrees (default 0,0.1,...,0.5)",
-    )
-    sweep.set_defaults(handler=_sweep)
+    _add_solver_arguments(sweep, rtol=3e-5)
+    for k in (1, 2):
+        sweep.add_argument(
+            f"--cant{k}",
+            type=_degrees_list,
+            default=paper_grid,
+            metavar="LIST",
+            help=f"comma-separated stage-{k} cants, degrees, {CANT_RANGE} (default 0,0.1,...,0.5)",
+        )
 
-    rep = commands.add_parser("reproduce", help="the paper's Sect. 3 study -> Markdown report")
+    rep = command("reproduce", _reproduce, help="the paper's Sect. 3 study -> Markdown report")
     rep.add_argument(
         "--quick", action="store_true", help="reduced run for CI: 20 draws, a 3x3 cant grid"
     )
     rep.add_argument("--out", default="out/report", help="output folder (default out/report)")
-    rep.add_argument("--draws", type=int, default=None, help="override the draw count")
-    rep.add_argument("--seed", type=int, default=0)
-    rep.set_defaults(handler=_reproduce)
+    rep.add_argument(
+        "--draws", type=int, default=None, help="override the draw count (100; --quick: 20)"
+    )
+    rep.add_argument("--seed", type=int, default=0, help="jax.random seed (default 0)")
     return parser
 
 
 def main(argv=None) -> int:
-    args = build_parser().parse_args(argv)
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    check_arguments(args.subparser, args)
     if args.command in ("dispersion", "sweep", "reproduce"):
         _use_all_cores()
     return args.handler(args)

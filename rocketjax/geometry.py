@@ -12,7 +12,8 @@ from jaxtyping import Array, Float
 
 from ._validate import check_positive, check_range
 
-_MAX_CANT = math.radians(10.0)
+#: Largest allowed |fin cant|, rad (10°).
+MAX_CANT = math.radians(10.0)
 
 NOSE_SHAPES = ("tangent_ogive", "cone")
 
@@ -112,7 +113,7 @@ class FinSet(eqx.Module):
         )
         check_range("FinSet", "leading_edge_station", self.leading_edge_station, 0.0, unit="m")
         check_positive("FinSet", "thickness", self.thickness, "m")
-        check_range("FinSet", "cant", self.cant, -_MAX_CANT, _MAX_CANT, unit="rad")
+        check_range("FinSet", "cant", self.cant, -MAX_CANT, MAX_CANT, unit="rad")
 
     @property
     def trailing_edge_station(self):

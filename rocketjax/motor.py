@@ -28,7 +28,8 @@ from ._validate import _concrete, check_less, check_nonnegative, check_positive,
 from .constants import STANDARD_GRAVITY
 
 _ISP_TOLERANCE = 0.02
-_MAX_MISALIGNMENT = math.radians(10.0)
+#: Largest allowed thrust misalignment angle, rad (10°).
+MAX_MISALIGNMENT = math.radians(10.0)
 
 
 class SolidMotor(eqx.Module):
@@ -76,8 +77,8 @@ class SolidMotor(eqx.Module):
             name,
             "thrust_misalignment",
             self.thrust_misalignment,
-            -_MAX_MISALIGNMENT,
-            _MAX_MISALIGNMENT,
+            -MAX_MISALIGNMENT,
+            MAX_MISALIGNMENT,
             unit="rad",
         )
         check_range(name, "thrust_misalignment_azimuth", self.thrust_misalignment_azimuth)

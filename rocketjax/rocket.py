@@ -13,10 +13,10 @@ import jax.numpy as jnp
 import numpy as np
 from jaxtyping import Array, Float
 
-from ._validate import _concrete, check_nonnegative, check_positive
-from .geometry import Cylinder, FinSet, NoseCone, Transition, section_stations
+from ._validate import _concrete, check_nonnegative, check_positive, check_range
+from .geometry import MAX_CANT, Cylinder, FinSet, NoseCone, Transition, section_stations
 from .mass import MassProperties, axisymmetric_inertia, combine
-from .motor import SolidMotor
+from .motor import MAX_MISALIGNMENT, SolidMotor
 
 
 def _inertia_tensor(value):
@@ -201,7 +201,18 @@ class Rocket(eqx.Module):
         return combine(parts)
 
     def with_cant(self, cant_angles):
-        """A copy with the fin-set cants replaced (rad, shape (n_fin_sets,))."""
+        """A copy with the fin-set cants replaced (rad, shape (n_fin_sets,)). Concrete values
+        are range-checked as ``FinSet.cant`` is (``equinox.tree_at`` skips ``__check_init__``)."""
+        n_fin_sets = len(self.fin_sets)
+        shape = np.shape(cant_angles)
+        if shape != (n_fin_sets,):
+            raise ValueError(
+                f"Rocket.with_cant: cant_angles has shape {shape}; this rocket "
+                f"has {n_fin_sets} fin sets, so the shape must be ({n_fin_sets},)"
+            )
+        check_range(
+            "Rocket.with_cant", "cant_angles", cant_angles, -MAX_CANT, MAX_CANT, unit="rad"
+        )
         rocket = self
         index = 0
         for k, stage in enumerate(self.stages):
@@ -213,7 +224,11 @@ class Rocket(eqx.Module):
         return rocket
 
     def with_misalignment(self, stage: int, angle, azimuth):
-        """A copy with stage ``stage``'s thrust misalignment (phi, theta) replaced (rad)."""
+        """A copy with stage ``stage``'s thrust misalignment (phi, theta) replaced (rad).
+        Concrete values are range-checked as ``SolidMotor``'s fields are."""
+        owner = f"Rocket.with_misalignment(stage={stage})"
+        check_range(owner, "angle", angle, -MAX_MISALIGNMENT, MAX_MISALIGNMENT, unit="rad")
+        check_range(owner, "azimuth", azimuth, unit="rad")
         return eqx.tree_at(
             lambda r: (
                 r.stages[stage].motor.thrust_misalignment,

@@ -1,10 +1,14 @@
 """The command-line interface, run as a user would (a subprocess)."""
 
 import json
+import re
 import subprocess
 import sys
 
 import numpy as np
+import pytest
+
+from rocketjax import cli
 
 
 def test_validate_json():
@@ -59,3 +63,52 @@ def test_dispersion_json_has_the_documented_keys():
     assert {"n", "failed", "ellipse", "release_mean_altitude_m", "max_spin_rad_s"} <= set(data)
     assert set(data["ellipse"]) == {"area_km2", "center_m", "semi_axes_m", "angle_deg"}
     assert data["n"] == 4 and data["failed"] == 0
+
+
+@pytest.mark.parametrize(
+    "argv, message",
+    [
+        (["dispersion", "--cant1", "100"], r"--cant1 100: allowed range \[-10, 10\] deg"),
+        (["dispersion", "--cant2", "nan"], r"--cant2 nan: allowed range"),
+        (["sweep", "--cant1", "0,12"], r"--cant1 12: allowed range"),
+        (["sweep", "--cant2", ","], r"--cant2: give at least one cant angle"),
+        (["fly", "--phi1", "30"], r"--phi1 30: allowed range \[-10, 10\] deg"),
+        (["fly", "--theta2", "inf"], r"--theta2 inf: must be a finite angle"),
+        (["fly", "--rtol", "0"], r"--rtol 0: allowed range \(0, 1\)"),
+        (["dispersion", "--draws", "2"], r"--draws 2: need at least 3 draws"),
+        (["optimize", "--draws", "9"], r"--draws 9: optimize needs an even number"),
+        (["optimize", "--draws", "150"], r"--draws 150: gradients run in blocks of 100"),
+        (["dispersion", "--grad", "--misaligned", "1"], r"--grad is implemented for .*both"),
+        (["optimize", "--max-spin1", "-1"], r"--max-spin1 -1: must be a finite number > 0"),
+        (["optimize", "--iterations", "0"], r"--iterations 0: must be >= 1"),
+        (["optimize", "--start", "0.5"], r"--start '0.5': expected DEG,DEG"),
+        (["optimize", "--start", "abc,1"], r"--start 'abc,1': expected DEG,DEG"),
+        (["optimize", "--start", "0.5,11"], r"--start 11: allowed range \[0, 10\] deg"),
+        (["reproduce", "--draws", "0"], r"--draws 0: need at least 3"),
+    ],
+)
+def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
+    # checked before any JAX work starts: argparse's usage line, exit status 2, no traceback
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(argv)
+    assert exit_info.value.code == 2
+    err = capsys.readouterr().err
+    assert err.startswith(f"usage: rocketjax {argv[0]}")
+    assert re.search(message, err), err
+
+
+def test_out_must_be_a_folder(tmp_path, capsys):
+    path = tmp_path / "file"
+    path.write_text("")
+    with pytest.raises(SystemExit) as exit_info:
+        cli.main(["fly", "--out", str(path)])
+    assert exit_info.value.code == 2
+    assert "exists and is not a folder" in capsys.readouterr().err
+
+
+def test_json_output_is_strict():
+    # NaN/inf are not JSON: they are written as null; -0.0 as 0.0
+    data = {"a": float("nan"), "b": [np.float64(-0.0), np.inf], "c": np.int64(3)}
+    assert json.dumps(cli._json_safe(data), allow_nan=False) == (
+        '{"a": null, "b": [0.0, null], "c": 3}'
+    )

@@ -2,6 +2,8 @@
 
 import math
 
+import jax.numpy as jnp
+import numpy as np
 import pytest
 
 import rocketjax as rj
@@ -129,3 +131,34 @@ def test_inconsistent_layout_raises():
         rj.Rocket((good.stages[0], mismatched))
     with pytest.raises(ValueError, match="release_time = 1.0 s must be >="):
         rj.Mission(rocket=good, timeline=rj.Timeline([18.0], [0.0], 1.0))
+
+
+def test_copies_with_new_cant_or_misalignment_are_checked():
+    # equinox.tree_at skips __check_init__, so the copy helpers check concrete values themselves
+    rocket = paper.paper_rocket()
+    with pytest.raises(ValueError, match=r"Rocket\.with_cant\.cant_angles = \[1\.74.* \[-0\.174"):
+        rocket.with_cant([math.radians(100.0), 0.0])
+    with pytest.raises(ValueError, match=r"cant_angles has shape \(3,\); .* must be \(2,\)"):
+        rocket.with_cant([0.0, 0.0, 0.0])
+    with pytest.raises(ValueError, match=r"with_misalignment\(stage=0\)\.angle = 0\.52"):
+        rocket.with_misalignment(0, math.radians(30.0), 0.0)
+    with pytest.raises(ValueError, match=r"with_misalignment\(stage=1\)\.azimuth = inf"):
+        rocket.with_misalignment(1, 0.0, math.inf)
+    # inside jax transformations the values are tracers and pass (the boundary checked them)
+    import jax
+
+    cant = jax.jit(lambda c: rocket.with_cant(c).cant_angles())(jnp.array([0.01, 0.02]))
+    np.testing.assert_allclose(cant, [0.01, 0.02])
+
+
+def test_run_batch_checks_its_arrays_before_compiling():
+    from rocketjax.batch import run_batch
+
+    mission = paper.paper_mission()
+    zeros = np.zeros((2, 2))
+    with pytest.raises(ValueError, match=r"run_batch\.cants = \[\[nan, 0\.0\]\]"):
+        run_batch(mission, [[math.nan, 0.0]], zeros, zeros)
+    with pytest.raises(ValueError, match=r"cants has shape \(1, 3\); expected \(cells, 2\)"):
+        run_batch(mission, [[0.0, 0.0, 0.0]], zeros, zeros)
+    with pytest.raises(ValueError, match=r"run_batch\.phi = .* \[-0\.174"):
+        run_batch(mission, [[0.0, 0.0]], np.full((2, 2), 0.5), zeros)
