@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .cli_checks import check_arguments
+from .cli_checks import check_arguments, degree_pair
 
 
 def _use_all_cores():
@@ -475,6 +475,7 @@ def build_parser() -> argparse.ArgumentParser:
         )
     opt.add_argument(
         "--start",
+        type=degree_pair,
         default="0.3,0.05",
         metavar="DEG,DEG",
         help="starting (cant1, cant2), degrees, each in [0, 10] (default 0.3,0.05)",

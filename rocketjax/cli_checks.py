@@ -10,6 +10,17 @@ from .geometry import MAX_CANT
 from .motor import MAX_MISALIGNMENT
 
 
+def degree_pair(text: str) -> list[float]:
+    """argparse type of ``DEG,DEG`` options: two numbers."""
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != 2:
+        raise argparse.ArgumentTypeError(f"expected DEG,DEG (two numbers), got {text!r}")
+    return values
+
+
 def check_arguments(parser: argparse.ArgumentParser, args) -> None:
     """Reject out-of-range options before any work starts (exit 2, naming the option)."""
     max_cant, max_phi = math.degrees(MAX_CANT), math.degrees(MAX_MISALIGNMENT)
@@ -63,15 +74,8 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
         positive("--learning-rate", args.learning_rate, "deg")
         if args.iterations < 1:
             parser.error(f"--iterations {args.iterations}: must be >= 1")
-        try:
-            start = [float(v) for v in args.start.split(",")]
-        except ValueError:
-            parser.error(f"--start {args.start!r}: expected DEG,DEG (two numbers)")
-        if len(start) != 2:
-            parser.error(f"--start {args.start!r}: expected DEG,DEG (two numbers)")
-        for value in start:
+        for value in args.start:
             within("--start", value, 0.0, max_cant, "deg")
-        args.start = start
     out = attribute("out")
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         parser.error(f"--out {out}: exists and is not a folder")
