@@ -478,7 +478,7 @@ def build_parser() -> argparse.ArgumentParser:
         type=degree_pair,
         default="0.3,0.05",
         metavar="DEG,DEG",
-        help="starting (cant1, cant2), degrees, each in [0, 10] (default 0.3,0.05)",
+        help="starting (cant1, cant2), degrees, each in [0, 9.95] (default 0.3,0.05)",
     )
     opt.add_argument(
         "--iterations", type=int, default=30, help="Adam iterations, >= 1 (default 30)"

@@ -56,10 +56,10 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
         parser.error(f"--rtol {rtol:g}: allowed range (0, 1)")
     draws = attribute("draws")
     if draws is not None:
-        if draws < 3:
-            parser.error(f"--draws {draws}: need at least 3 draws for a 95 % ellipse")
         if args.command == "optimize" and (draws % 2 or draws < 4):
             parser.error(f"--draws {draws}: optimize needs an even number >= 4 (antithetic pairs)")
+        if draws < 3:
+            parser.error(f"--draws {draws}: need at least 3 draws for a 95 % ellipse")
         gradient = args.command == "optimize" or attribute("grad")
         if gradient and draws > 100 and draws % 100:
             parser.error(
@@ -74,8 +74,9 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
         positive("--learning-rate", args.learning_rate, "deg")
         if args.iterations < 1:
             parser.error(f"--iterations {args.iterations}: must be >= 1")
+        # the spin model steps forward from the start (optimize.SPIN_MODEL_STEP_DEG = 0.05°)
         for value in args.start:
-            within("--start", value, 0.0, max_cant, "deg")
+            within("--start", value, 0.0, max_cant - 0.05, "deg")
     out = attribute("out")
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         parser.error(f"--out {out}: exists and is not a folder")

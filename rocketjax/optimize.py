@@ -50,7 +50,12 @@ def make_objective(mission: Mission, draws, distribution, options):
     return jax.jit(jax.value_and_grad(area_km2, has_aux=True))
 
 
-def spin_model(mission: Mission, cant_deg, options, step_deg=0.05):
+#: Step of the spin model's forward differences, degrees (a start must leave this much room
+#: below the 10° cant limit).
+SPIN_MODEL_STEP_DEG = 0.05
+
+
+def spin_model(mission: Mission, cant_deg, options, step_deg=SPIN_MODEL_STEP_DEG):
     """Linear model of the max spin in each burn: ω(δ) = ω0 + J (δ - δ0), from one batched
     forward call of three cells with no misalignment (spin barely depends on it)."""
     from .batch import run_batch

@@ -203,8 +203,9 @@ class Rocket(eqx.Module):
     def with_cant(self, cant_angles):
         """A copy with the fin-set cants replaced (rad, shape (n_fin_sets,)). Concrete values
         are range-checked as ``FinSet.cant`` is (``equinox.tree_at`` skips ``__check_init__``)."""
+        cant_angles = jnp.asarray(cant_angles)  # also stacks a list of traced scalars
         n_fin_sets = len(self.fin_sets)
-        shape = np.shape(cant_angles)
+        shape = cant_angles.shape
         if shape != (n_fin_sets,):
             raise ValueError(
                 f"Rocket.with_cant: cant_angles has shape {shape}; this rocket "

@@ -83,7 +83,8 @@ def test_dispersion_json_has_the_documented_keys():
         (["optimize", "--iterations", "0"], r"--iterations 0: must be >= 1"),
         (["optimize", "--start", "0.5"], r"--start: expected DEG,DEG .*got '0.5'"),
         (["optimize", "--start", "abc,1"], r"--start: expected DEG,DEG .*got 'abc,1'"),
-        (["optimize", "--start", "0.5,11"], r"--start 11: allowed range \[0, 10\] deg"),
+        (["optimize", "--start", "0.5,10"], r"--start 10: allowed range \[0, 9.95\] deg"),
+        (["optimize", "--draws", "2"], r"--draws 2: optimize needs an even number >= 4"),
         (["reproduce", "--draws", "0"], r"--draws 0: need at least 3"),
     ],
 )
@@ -95,6 +96,22 @@ def test_bad_options_exit_2_naming_the_option(argv, message, capsys):
     err = capsys.readouterr().err
     assert err.startswith(f"usage: rocketjax {argv[0]}")
     assert re.search(message, err), err
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["fly", "--cant1", "-9.9", "--cant2=-10", "--theta1", "-720", "--phi2", "-10"],
+        ["sweep", "--cant1=-10,10", "--cant2", "0", "--draws", "3"],
+        ["dispersion", "--grad", "--draws", "200", "--rtol", "0.5"],
+        ["optimize", "--start", "9.95,0", "--draws", "4", "--max-spin1", "0.1"],
+        ["reproduce", "--quick", "--draws", "3"],
+    ],
+)
+def test_valid_edge_values_are_accepted(argv):
+    parser = cli.build_parser()
+    args = parser.parse_args(argv)
+    cli.check_arguments(args.subparser, args)  # raises SystemExit if it rejects
 
 
 def test_out_must_be_a_folder(tmp_path, capsys):

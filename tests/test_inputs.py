@@ -149,6 +149,8 @@ def test_copies_with_new_cant_or_misalignment_are_checked():
 
     cant = jax.jit(lambda c: rocket.with_cant(c).cant_angles())(jnp.array([0.01, 0.02]))
     np.testing.assert_allclose(cant, [0.01, 0.02])
+    slope = jax.grad(lambda c1: rocket.with_cant([c1, 0.0]).cant_angles()[0])(0.01)
+    assert slope == 1.0
 
 
 def test_run_batch_checks_its_arrays_before_compiling():
