@@ -14,6 +14,7 @@ rotates each draw's deflection), and ``jax.grad`` returns the slope of that ripp
 ``smooth_objective`` (stratified azimuths, more draws) for optimisation.
 """
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 
@@ -64,14 +65,21 @@ def dispersion_statistics(
     }
 
 
+def _area_km2(cant_deg, mission, draws, distribution, options):
+    stats = dispersion_statistics(mission, jnp.radians(cant_deg), draws, distribution, options)
+    return stats["area"] / 1e6, stats
+
+
+# One module-level compiled function, with everything passed as arguments (nothing closed over):
+# callers with the same shapes and options share one compile (the reverse pass takes ~50 s to
+# compile on 2 cores), e.g. a notebook's gradient check and `optimize_cant` after it.
+_area_value_and_grad = eqx.filter_jit(jax.value_and_grad(_area_km2, has_aux=True))
+
+
 def area_and_gradient_per_degree(mission, cant_deg, draws, distribution, options):
-    """Ellipse area (km²) and its gradient with respect to (δ1, δ2) in km² per degree."""
-
-    def area_km2(cant_deg):
-        stats = dispersion_statistics(mission, jnp.radians(cant_deg), draws, distribution, options)
-        return stats["area"] / 1e6, stats
-
-    (area, stats), grad = jax.value_and_grad(area_km2, has_aux=True)(
-        jnp.asarray(cant_deg, dtype=float)
+    """Ellipse area (km²), its gradient with respect to (δ1, δ2) in km² per degree, and the
+    statistics dict of :func:`dispersion_statistics`."""
+    (area, stats), grad = _area_value_and_grad(
+        jnp.asarray(cant_deg, dtype=float), mission, draws, distribution, options
     )
     return area, grad, stats

@@ -19,7 +19,7 @@ import optax
 
 from .batch import BatchOptions
 from .flight import SolverOptions
-from .gradients import dispersion_statistics
+from .gradients import area_and_gradient_per_degree
 from .mission import Mission
 from .sampling import MisalignmentDistribution, draw
 
@@ -41,13 +41,16 @@ def default_options(num_draws) -> BatchOptions:
 
 
 def make_objective(mission: Mission, draws, distribution, options):
-    """A jitted ``cant_deg -> ((area_km2, stats), d area / d cant_deg)``."""
+    """A compiled ``cant_deg -> ((area_km2, stats), d area / d cant_deg)`` (shares its compile
+    with :func:`.gradients.area_and_gradient_per_degree` on the same shapes and options)."""
 
-    def area_km2(cant_deg):
-        stats = dispersion_statistics(mission, jnp.radians(cant_deg), draws, distribution, options)
-        return stats["area"] / 1e6, stats
+    def objective(cant_deg):
+        area, grad, stats = area_and_gradient_per_degree(
+            mission, cant_deg, draws, distribution, options
+        )
+        return (area, stats), grad
 
-    return jax.jit(jax.value_and_grad(area_km2, has_aux=True))
+    return objective
 
 
 #: Step of the spin model's forward differences, degrees (a start must leave this much room
