@@ -376,15 +376,20 @@ def _add_batch_arguments(parser, draws_help="Monte Carlo draws, >= 3 (default 10
     )
 
 
-def _add_cant_arguments(parser):
+def _add_per_stage_arguments(parser, name, what, default=0.0, metavar="DEG"):
+    """``--{name}1``, ``--{name}2``: one float per stage; ``what`` gives the meaning and unit."""
     for k in (1, 2):
         parser.add_argument(
-            f"--cant{k}",
+            f"--{name}{k}",
             type=float,
-            default=0.0,
-            metavar="DEG",
-            help=f"stage-{k} fin cant, degrees, {CANT_RANGE} (default 0)",
+            default=default,
+            metavar=metavar,
+            help=f"stage-{k} {what} (default {default:g})",
         )
+
+
+def _add_cant_arguments(parser):
+    _add_per_stage_arguments(parser, "cant", f"fin cant, degrees, {CANT_RANGE}")
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -414,21 +419,8 @@ def build_parser() -> argparse.ArgumentParser:
         "in --out.",
     )
     _add_cant_arguments(fly)
-    for k in (1, 2):
-        fly.add_argument(
-            f"--phi{k}",
-            type=float,
-            default=0.0,
-            metavar="DEG",
-            help=f"stage-{k} thrust misalignment angle, degrees, |phi| <= 10 (default 0)",
-        )
-        fly.add_argument(
-            f"--theta{k}",
-            type=float,
-            default=0.0,
-            metavar="DEG",
-            help=f"stage-{k} misalignment azimuth, degrees (default 0)",
-        )
+    _add_per_stage_arguments(fly, "phi", "thrust misalignment angle, degrees, |phi| <= 10")
+    _add_per_stage_arguments(fly, "theta", "misalignment azimuth, degrees")
     fly.add_argument(
         "--json", action="store_true", help="print one JSON object on stdout (no plots)"
     )
@@ -465,14 +457,9 @@ def build_parser() -> argparse.ArgumentParser:
         opt, "draws of the smooth objective, even, >= 4; <= 100 or a multiple of 100 (default 100)"
     )
     _add_solver_arguments(opt, rtol=1e-6, solvers=EXPLICIT_SOLVERS)
-    for k in (1, 2):
-        opt.add_argument(
-            f"--max-spin{k}",
-            type=float,
-            default=26.0,
-            metavar="RAD_S",
-            help=f"limit on the mean max spin in burn {k}, rad/s, > 0 (default 26)",
-        )
+    _add_per_stage_arguments(
+        opt, "max-spin", "limit on the mean max spin in its burn, rad/s, > 0", 26.0, "RAD_S"
+    )
     opt.add_argument(
         "--start",
         type=degree_pair,

@@ -74,9 +74,10 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
         positive("--learning-rate", args.learning_rate, "deg")
         if args.iterations < 1:
             parser.error(f"--iterations {args.iterations}: must be >= 1")
-        # the spin model steps forward from the start (optimize.SPIN_MODEL_STEP_DEG = 0.05°)
+        from .optimize import SPIN_MODEL_STEP_DEG  # the spin model steps forward from start
+
         for value in args.start:
-            within("--start", value, 0.0, max_cant - 0.05, "deg")
+            within("--start", value, 0.0, max_cant - SPIN_MODEL_STEP_DEG, "deg")
     out = attribute("out")
     if out is not None and Path(out).exists() and not Path(out).is_dir():
         parser.error(f"--out {out}: exists and is not a folder")
