@@ -1,11 +1,11 @@
 """Phase-wise integration of a mission with diffrax, and the ``Flight`` result.
 
 Each phase of ``Mission.phases()`` (burn, coast attached, separation and configuration switch,
-coast, next burn, ..., coast to release) is one ``diffrax.diffeqsolve`` between fixed event times,
-so no discontinuity falls inside a step. Solves run with ``throw=False``: a phase that fails
-(for example by reaching ``max_steps``) is reported in ``Flight.phase_success`` /
-``Flight.phase_result`` (and ``Flight.check()`` raises from Python), and the later phases are
-masked to NaN, so a failure is never silent.
+coast, next burn, ..., coast to release) is one ``diffrax.diffeqsolve`` between its event times,
+so no discontinuity falls inside a step (the loop is ``phases.integrate_block``). Solves run
+with ``throw=False``: a phase that fails (for example by reaching ``max_steps``) is reported in
+``Flight.phase_success`` / ``Flight.phase_result`` (``Flight.check()`` raises from Python), and
+the later phases are masked to NaN, so a failure is never silent.
 """
 
 import diffrax
@@ -17,8 +17,9 @@ import optimistix as optx
 from jaxtyping import Array, Bool, Float, Int
 
 from . import quaternion
-from .dynamics import initial_state, outputs, vector_field
+from .dynamics import outputs
 from .mission import Mission
+from .phases import integrate_block
 
 SOLVERS = ("tsit5", "dopri5", "dopri8", "kvaerno5")
 
@@ -149,51 +150,21 @@ def _result_message(code: int) -> str:
 
 def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flight:
     """Fly ``mission`` and sample the flight at times ``ts`` (s, non-decreasing, within
-    [0, release_time]). Pure and traceable: wrap in ``jax.jit``, ``jax.vmap``, ``jax.grad``."""
+    [0, release_time]). Pure and traceable: wrap in ``jax.jit``, ``jax.vmap``, ``jax.grad``.
+    The phases are integrated by the one phase loop, ``phases.integrate_block``, as a block of
+    one member."""
     options = SolverOptions() if options is None else options
     ts = jnp.asarray(ts, dtype=float)
-    phases = mission.phases()
-    solver = options.make_solver()
-    controller = options.make_controller()
-    y = initial_state(mission)
-    ok = jnp.asarray(True)
-    per_phase = []
-    results, successes, steps, ends = [], [], [], []
-    for phase in phases:
-        # After a failure the remaining phases are not integrated (t1 = t0): under vmap a
-        # failed member then costs nothing more and stays NaN.
-        t1 = jnp.where(ok, phase.t1, phase.t0)
-        saveat = diffrax.SaveAt(ts=jnp.clip(ts, phase.t0, t1), t1=True)
-        solution = diffrax.diffeqsolve(
-            diffrax.ODETerm(vector_field),
-            solver,
-            phase.t0,
-            t1,
-            options.fixed_step,
-            y,
-            args=(mission, phase),
-            saveat=saveat,
-            stepsize_controller=controller,
-            max_steps=options.max_steps,
-            adjoint=options.make_adjoint(),
-            throw=False,
-        )
-        success = ok & (solution.result == diffrax.RESULTS.successful)
-        results.append(jnp.where(ok, solution.result._value, -1))
-        ok = success
-        ys = jnp.where(ok, solution.ys, jnp.nan)
-        per_phase.append(ys[:-1])
-        y = ys[-1]
-        successes.append(success)
-        steps.append(solution.stats["num_steps"])
-        ends.append(y)
-    starts = jnp.stack([p.t0 for p in phases])
+    phases, records = integrate_block(mission, None, 1, options, ts=ts)
+    starts = jnp.stack([r.t0[0] for r in records])
+    ends = jnp.stack([r.t1[0] for r in records])
     # Each time belongs to the last phase that has started by then (so a state exactly at a
     # separation is reported in the new configuration).
     which = jnp.clip(jnp.sum(ts[:, None] >= starts[None, :], axis=1) - 1, 0, len(phases) - 1)
     state = jnp.zeros((ts.shape[0], 13))
     derived = None
-    for index, (phase, ys) in enumerate(zip(phases, per_phase, strict=True)):
+    for index, (phase, record) in enumerate(zip(phases, records, strict=True)):
+        ys = record.history[:, 0]
         phase_outputs = jax.vmap(lambda t, y, phase=phase: outputs(t, y, mission, phase))(
             jnp.clip(ts, phase.t0, phase.t1), ys
         )
@@ -214,10 +185,10 @@ def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flig
         state=state,
         phase_names=tuple(p.name for p in phases),
         phase_t0=starts,
-        phase_t1=jnp.stack([p.t1 for p in phases]),
-        phase_result=jnp.stack(results),
-        phase_success=jnp.stack(successes),
-        phase_steps=jnp.stack(steps),
-        phase_end_state=jnp.stack(ends),
+        phase_t1=ends,
+        phase_result=jnp.stack([r.result for r in records]),
+        phase_success=jnp.stack([r.success for r in records]),
+        phase_steps=jnp.stack([r.steps for r in records]),
+        phase_end_state=jnp.stack([r.end_state[0] for r in records]),
         **derived,
     )

@@ -1,0 +1,229 @@
+"""The one phase loop: a block of flights integrated phase by phase with diffrax.
+
+Both the single flight (``flight.simulate``, a block of one) and the batched Monte Carlo solver
+(``montecarlo.batch``) call :func:`integrate_block`.
+
+**A block** is ``B`` members that share one ODE of state (B, 13) and one adaptive step size (the
+error norm is the worst member's RMS scaled error, so every member meets the tolerance). The
+members' missions are ``eqx.combine(varying[i], shared)``: ``varying`` holds the leaves that differ
+between members with a leading axis of size B (``None`` elsewhere); ``shared`` the rest.
+
+**Phase time.** Each phase (burn, coast attached, configuration switch, coast, ...; see
+``Mission.phases``) is integrated in a normalised time τ ∈ [0, 1], t = t0 + τ (t1 - t0), with
+dy/dτ = (t1 - t0) f(t, y). Each member has its own phase start and end (a burn time or an
+ignition delay may vary between members), while the block shares τ and its steps. A Runge-Kutta
+step in τ is the same step in t (the method is invariant under a linear change of the time
+variable), so this changes nothing but round-off for members with equal timing.
+
+After a failure of any member's phase (the block's solve fails) the remaining phases are not
+integrated (τ1 = 0) and the block's states are NaN from the failure on: never silently wrong.
+"""
+
+import diffrax
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .dynamics import initial_state, outputs, vector_field
+from .mission import Mission
+
+#: Quantities that the samples of a phase can hold (see :func:`sample_quantities`).
+SAMPLE_FIELDS = (
+    "t",
+    "omega_x",
+    "altitude",
+    "x",
+    "y",
+    "speed",
+    "dynamic_pressure",
+    "alpha",
+    "mach",
+)
+
+
+def member_mission(shared: Mission, varying) -> Mission:
+    """The mission of one member: its varying leaves (no batch axis) over the shared ones."""
+    return shared if varying is None else eqx.combine(varying, shared)
+
+
+def _member_phase(mission: Mission, index: int):
+    return mission.phases()[index]
+
+
+def _map_members(fn, y, varying, *extra):
+    axes = (0, None if varying is None else 0) + (None,) * len(extra)
+    return jax.vmap(fn, in_axes=axes)(y, varying, *extra)
+
+
+def _block_field(index: int):
+    """dy/dτ of the block in phase ``index``; ``args = (shared, varying)``."""
+
+    def field(tau, y, args):
+        shared, varying = args
+
+        def member(yi, vi):
+            mission = member_mission(shared, vi)
+            phase = _member_phase(mission, index)
+            span = phase.t1 - phase.t0
+            return span * vector_field(phase.t0 + tau * span, yi, (mission, phase))
+
+        return _map_members(member, y, varying)
+
+    return field
+
+
+def sample_quantities(t, y, mission: Mission, phase, fields: tuple):
+    """The ``fields`` (names from ``SAMPLE_FIELDS``) of one state, stacked, shape (len(fields),).
+    ``omega_x`` and ``t`` alone need no force evaluation."""
+    cheap = {"t": t, "omega_x": y[10]}
+    if all(f in cheap for f in fields):
+        return jnp.stack([jnp.broadcast_to(cheap[f], ()) for f in fields])
+    derived = outputs(t, y, mission, phase)
+    values = dict(
+        cheap,
+        altitude=derived["altitude"],
+        x=derived["position_G"][0],
+        y=derived["position_G"][1],
+        speed=derived["speed"],
+        dynamic_pressure=derived["dynamic_pressure"],
+        alpha=derived["alpha"],
+        mach=derived["mach"],
+    )
+    return jnp.stack([jnp.broadcast_to(values[f], ()) for f in fields])
+
+
+def _sampler(index: int, fields: tuple):
+    def fn(tau, y, args):
+        shared, varying = args
+
+        def member(yi, vi):
+            mission = member_mission(shared, vi)
+            phase = _member_phase(mission, index)
+            t = phase.t0 + tau * (phase.t1 - phase.t0)
+            return sample_quantities(t, yi, mission, phase, fields)
+
+        return _map_members(member, y, varying)
+
+    return fn
+
+
+def _max_member_rms(y):
+    return jnp.max(jnp.sqrt(jnp.mean(jnp.square(y), axis=-1)))
+
+
+class PhaseRecord(eqx.Module):
+    """What :func:`integrate_block` keeps of one phase (leading axis B = block members).
+
+    ``t0``/``t1`` (B,) phase start and end (s); ``end_state`` (B, 13); ``samples`` (n, B, k)
+    of the requested fields at n evenly spaced phase times, or ``None``; ``history`` (n_ts, B,
+    13) states at the requested times ``ts`` (clipped into the phase), or ``None``; ``result``
+    diffrax's result code (-1: not integrated because an earlier phase failed); ``success``;
+    ``steps`` accepted steps."""
+
+    t0: jax.Array
+    t1: jax.Array
+    end_state: jax.Array
+    samples: jax.Array | None
+    history: jax.Array | None
+    result: jax.Array
+    success: jax.Array
+    steps: jax.Array
+
+
+def integrate_block(
+    shared: Mission,
+    varying,
+    size: int,
+    solver_options,
+    samples=None,
+    ts=None,
+):
+    """Integrate a block of ``size`` members through every phase.
+
+    **Arguments:**
+    - ``shared``, ``varying``: see the module docstring (``varying`` may be ``None``).
+    - ``solver_options``: a ``flight.SolverOptions``.
+    - ``samples``: ``None`` or a function ``phase -> (count, fields)`` (``PhaseSpec`` ->
+      number of evenly spaced sample times over the phase, including both ends, and a tuple of
+      ``SAMPLE_FIELDS``; count 0 for none).
+    - ``ts``: optional shared sample times (s) for state histories (the single flight).
+
+    **Returns:** ``(phases, records)``: the static phase list of the first member's mission and
+    one :class:`PhaseRecord` per phase.
+    """
+    first = member_mission(
+        shared, None if varying is None else jax.tree.map(lambda x: x[0], varying)
+    )
+    phase_specs = first.phases()
+    solver = solver_options.make_solver()
+    fixed = solver_options.fixed_step
+    if fixed is None:
+        controller = diffrax.PIDController(
+            rtol=solver_options.rtol, atol=solver_options.atol, norm=_max_member_rms
+        )
+    else:
+        controller = diffrax.ConstantStepSize()
+
+    def members(fn):
+        return jax.vmap(fn)(varying) if varying is not None else fn(None)[None]
+
+    y = members(lambda v: initial_state(member_mission(shared, v)))
+    y = jnp.broadcast_to(y, (size, 13))
+    ok = jnp.asarray(True)
+    records = []
+    for index, spec in enumerate(phase_specs):
+
+        def times(v, index=index):
+            phase = _member_phase(member_mission(shared, v), index)
+            return jnp.stack([phase.t0, phase.t1])
+
+        t0, t1 = jnp.broadcast_to(members(times), (size, 2)).T
+        tau1 = jnp.where(ok, 1.0, 0.0)
+        subs = [diffrax.SubSaveAt(t1=True)]
+        count, fields = samples(spec) if samples is not None else (0, ())
+        if count:
+            # τ1 * [0..1] stays monotonic when τ1 = 0 (a skipped phase)
+            grid = tau1 * jnp.linspace(0.0, 1.0, count)
+            subs.append(diffrax.SubSaveAt(ts=grid, fn=_sampler(index, tuple(fields))))
+        if ts is not None:
+            span = jnp.where(t1[0] > t0[0], t1[0] - t0[0], 1.0)
+            subs.append(diffrax.SubSaveAt(ts=jnp.clip((ts - t0[0]) / span, 0.0, tau1)))
+        dt0 = None if fixed is None else fixed / jnp.max(jnp.where(t1 > t0, t1 - t0, fixed))
+        solution = diffrax.diffeqsolve(
+            diffrax.ODETerm(_block_field(index)),
+            solver,
+            0.0,
+            tau1,
+            dt0,
+            y,
+            args=(shared, varying),
+            saveat=diffrax.SaveAt(subs=subs),
+            stepsize_controller=controller,
+            max_steps=solver_options.max_steps,
+            adjoint=solver_options.make_adjoint(),
+            throw=False,
+        )
+        success = ok & (solution.result == diffrax.RESULTS.successful)
+        result = jnp.where(ok, solution.result._value, -1)
+        ok = success
+        y = jnp.where(ok, solution.ys[0][-1], jnp.nan)
+        position = 1
+        phase_samples = history = None
+        if count:
+            phase_samples = jnp.where(ok, solution.ys[position], jnp.nan)
+            position += 1
+        if ts is not None:
+            history = jnp.where(ok, solution.ys[position], jnp.nan)
+        records.append(
+            PhaseRecord(
+                t0=t0,
+                t1=t1,
+                end_state=y,
+                samples=phase_samples,
+                history=history,
+                result=result,
+                success=success,
+                steps=solution.stats["num_steps"],
+            )
+        )
+    return phase_specs, records
