@@ -1,0 +1,2 @@
+"""Monte Carlo on any mission: uncertainty specifications, the batched block solver, outputs,
+statistics and their gradients."""

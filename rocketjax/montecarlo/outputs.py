@@ -1,0 +1,166 @@
+"""What a batched run keeps of each trajectory: output objects chosen by the user.
+
+Each output reads the phase records of ``phases.integrate_block`` (end states and samples at
+evenly spaced times of each phase) and returns a dict of arrays with a leading member axis. The
+block solver samples a phase only for the fields some output asks for (``fields``): the cheap
+``t``/``omega_x`` samples of today's max spin need no force evaluation.
+
+Outputs (``name``: values, SI units):
+
+* ``Release()`` — ``release``: the centre of mass at the end of the timeline (the release time):
+  ``position_m`` (3, ground frame), ``velocity_m_s`` (3), ``altitude_m``, ``time_s``.
+* ``MaxSpin()`` — ``max_spin``: ``rad_s`` (n_stages,), max |ω_x| over each stage's burn.
+* ``Apogee()`` — ``apogee``: ``time_s``, ``altitude_m``, ``position_m`` (3): the highest sample
+  over the flight, refined by the parabola through it and its neighbours.
+* ``MaxDynamicPressure()`` — ``max_q``: ``pa``, ``time_s``.
+* ``MaxAngleOfAttack()`` — ``max_alpha``: ``rad``, ``time_s`` (total angle of attack).
+
+The extremes are taken over the samples (``BatchOptions.burn_samples`` per burn and
+``coast_samples`` per coast, both ends included), so they are exact at the sample times and
+their error is set by the sample spacing (the refinement makes the apogee's error third order).
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from ..dynamics import outputs as state_outputs
+from ..phases import member_mission
+
+
+def _burn_index(specs, stage):
+    return [
+        i for i, s in enumerate(specs) if s.motor_state == "burning" and s.configuration == stage
+    ]
+
+
+class AbstractOutput(eqx.Module):
+    name: str = eqx.field(static=True, init=False)
+
+    def fields(self, spec) -> tuple:
+        """Sample fields this output needs in the phase ``spec``."""
+        return ()
+
+    def evaluate(self, specs, records, samples, shared, varying) -> dict:
+        raise NotImplementedError
+
+
+class Release(AbstractOutput):
+    name: str = eqx.field(static=True, init=False, default="release")
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        last_spec, last = specs[-1], records[-1]
+
+        def member(y, v, t):
+            mission = member_mission(shared, v)
+            phase = mission.phases()[-1]
+            out = state_outputs(t, y, mission, phase)
+            return out["position_G"], out["velocity_G"]
+
+        del last_spec
+        axes = (0, None if varying is None else 0, 0)
+        position, velocity = jax.vmap(member, in_axes=axes)(last.end_state, varying, last.t1)
+        return {
+            "position_m": position,
+            "velocity_m_s": velocity,
+            "altitude_m": -position[:, 2],
+            "time_s": last.t1,
+        }
+
+
+class MaxSpin(AbstractOutput):
+    name: str = eqx.field(static=True, init=False, default="max_spin")
+
+    def fields(self, spec):
+        return ("omega_x",) if spec.motor_state == "burning" else ()
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        n_stages = 1 + max(s.configuration for s in specs)
+        spins = []
+        for stage in range(n_stages):
+            burns = _burn_index(specs, stage)
+            spins.append(
+                jnp.max(jnp.stack([jnp.max(jnp.abs(samples[i]["omega_x"]), 0) for i in burns]), 0)
+            )
+        return {"rad_s": jnp.stack(spins, axis=-1)}
+
+
+def _all_samples(samples, name):
+    return jnp.concatenate([s[name] for s in samples if s is not None and name in s], axis=0)
+
+
+def _argmax_with_time(samples, name):
+    values = _all_samples(samples, name)
+    times = _all_samples(samples, "t")
+    index = jnp.argmax(values, axis=0)
+    take = lambda a: jnp.take_along_axis(a, index[None], axis=0)[0]
+    return values, times, index, take
+
+
+class Apogee(AbstractOutput):
+    name: str = eqx.field(static=True, init=False, default="apogee")
+
+    def fields(self, spec):
+        return ("t", "altitude", "x", "y")
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        values, times, index, take = _argmax_with_time(samples, "altitude")
+        n = values.shape[0]
+        before, after = jnp.clip(index - 1, 0, n - 1), jnp.clip(index + 1, 0, n - 1)
+        pick = lambda a, i: jnp.take_along_axis(a, i[None], axis=0)[0]
+        t0, t1, t2 = pick(times, before), pick(times, index), pick(times, after)
+        h0, h1, h2 = pick(values, before), pick(values, index), pick(values, after)
+        # vertex of the parabola through the three samples (non-uniform spacing allowed);
+        # at the ends of the flight, or with repeated times at a phase boundary, keep the sample
+        d01, d12, d02 = t1 - t0, t2 - t1, t2 - t0
+        ok = (d01 > 0) & (d12 > 0)
+        s01 = jnp.where(ok, (h1 - h0) / jnp.where(ok, d01, 1.0), 0.0)
+        s12 = jnp.where(ok, (h2 - h1) / jnp.where(ok, d12, 1.0), 0.0)
+        curvature = jnp.where(ok, (s12 - s01) / jnp.where(ok, d02, 1.0), 0.0)
+        good = ok & (curvature < 0)
+        t_star = jnp.where(good, 0.5 * (t0 + t1) - s01 / jnp.where(good, 2 * curvature, 1.0), t1)
+        t_star = jnp.clip(t_star, t0, t2)
+
+        def lagrange(f0, f1, f2):
+            l0 = (t_star - t1) * (t_star - t2) / jnp.where(good, (t0 - t1) * (t0 - t2), 1.0)
+            l1 = (t_star - t0) * (t_star - t2) / jnp.where(good, (t1 - t0) * (t1 - t2), 1.0)
+            l2 = (t_star - t0) * (t_star - t1) / jnp.where(good, (t2 - t0) * (t2 - t1), 1.0)
+            return jnp.where(good, l0 * f0 + l1 * f1 + l2 * f2, f1)
+
+        altitude = lagrange(h0, h1, h2)
+        xs, ys = _all_samples(samples, "x"), _all_samples(samples, "y")
+        x = lagrange(pick(xs, before), pick(xs, index), pick(xs, after))
+        y = lagrange(pick(ys, before), pick(ys, index), pick(ys, after))
+        return {
+            "time_s": t_star,
+            "altitude_m": altitude,
+            "position_m": jnp.stack([x, y, -altitude], axis=-1),
+        }
+
+
+class MaxDynamicPressure(AbstractOutput):
+    name: str = eqx.field(static=True, init=False, default="max_q")
+
+    def fields(self, spec):
+        return ("t", "dynamic_pressure")
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        values, times, _, take = _argmax_with_time(samples, "dynamic_pressure")
+        return {"pa": take(values), "time_s": take(times)}
+
+
+class MaxAngleOfAttack(AbstractOutput):
+    name: str = eqx.field(static=True, init=False, default="max_alpha")
+
+    def fields(self, spec):
+        return ("t", "alpha")
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        values, times, _, take = _argmax_with_time(samples, "alpha")
+        return {"rad": take(values), "time_s": take(times)}
+
+
+#: Outputs by name (the CLI's ``--outputs`` and rocket files).
+OUTPUTS = {
+    cls().name: cls for cls in (Release, MaxSpin, Apogee, MaxDynamicPressure, MaxAngleOfAttack)
+}
