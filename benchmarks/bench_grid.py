@@ -29,7 +29,10 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rocketjax as rj  # noqa: E402
-from rocketjax import batch, dispersion, paper, sampling  # noqa: E402
+from rocketjax.montecarlo import batch  # noqa: E402
+from rocketjax.montecarlo import statistics as dispersion  # noqa: E402
+from rocketjax.montecarlo.distributions import ThrustMisalignment  # noqa: E402
+from rocketjax.studies.paper import rocket as paper  # noqa: E402
 
 GRID = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 
@@ -55,10 +58,8 @@ def machine():
 
 
 def problem(n_draws=100, cells=None, seed=0):
-    dist = sampling.paper_distribution()
-    phi, theta = sampling.misalignment_angles(
-        sampling.draw(jax.random.key(seed), n_draws, dist), dist
-    )
+    dist = ThrustMisalignment(angle_std=[math.radians(0.1)] * 2)
+    phi, theta = dist.angles(dist.standard(jax.random.key(seed), n_draws))
     cells = [[a, b] for a in GRID for b in GRID] if cells is None else cells
     return jnp.radians(jnp.asarray(cells, dtype=float)), phi, theta
 
@@ -69,6 +70,16 @@ def options(solver="tsit5", rtol=1e-5, block=100, max_blocks=64):
         block_size=block,
         max_blocks_per_call=max_blocks,
         progress=False,
+    )
+
+
+def run(mission, cants, phi, theta, opts):
+    """The batched solve of cant cells x misalignment draws."""
+    return batch.run_batch(
+        mission,
+        batch.misalignment_draws(mission, phi, theta),
+        batch.cant_grid(mission, cants),
+        opts,
     )
 
 
@@ -115,7 +126,7 @@ def main():
     rows = []
     if "grid" in sections:
         print("reference: dopri8 rtol = atol = 1e-10 ...", flush=True)
-        reference = batch.run_batch(mission, cants, phi, theta, options("dopri8", 1e-10))
+        reference = run(mission, cants, phi, theta, options("dopri8", 1e-10))
         ref_area = areas(reference)
     for solver, rtol in (
         []
@@ -130,9 +141,7 @@ def main():
         ]
     ):
         opts = options(solver, rtol)
-        out, first, warm = timed(
-            lambda opts=opts: batch.run_batch(mission, cants, phi, theta, opts)
-        )
+        out, first, warm = timed(lambda opts=opts: run(mission, cants, phi, theta, opts))
         err = float(
             jnp.max(jnp.linalg.norm(out.release_position - reference.release_position, axis=-1))
         )
@@ -166,9 +175,9 @@ def main():
         "import time; t=time.perf_counter(); import jax; "
         f"jax.config.update('jax_num_cpu_devices', {cores}); "
         "import sys; sys.argv=['x']; sys.path.insert(0, 'benchmarks'); import bench_grid as b; "
-        "from rocketjax import batch, paper; m = paper.paper_mission(); "
+        "from rocketjax.studies.paper import rocket as paper; m = paper.paper_mission(); "
         f"c, p, th = b.problem(cells={cells!r}); "
-        "o = jax.block_until_ready(batch.run_batch(m, c, p, th, b.options('tsit5', 3e-5))); "
+        "o = jax.block_until_ready(b.run(m, c, p, th, b.options('tsit5', 3e-5))); "
         "print(time.perf_counter() - t)"
     )
     cold = (
@@ -201,7 +210,7 @@ def main():
             c, p, th = problem(100, [all_cells[i % 36] for i in range(size // 100)])
         opts = options("tsit5", 3e-5, block=min(100, p.shape[0]))
         _, first, warm = timed(
-            lambda c=c, p=p, th=th, opts=opts: batch.run_batch(mission, c, p, th, opts),
+            lambda c=c, p=p, th=th, opts=opts: run(mission, c, p, th, opts),
             repeats=1 if size >= 3600 else 3,
         )
         count = c.shape[0] * p.shape[0]
@@ -218,14 +227,12 @@ def main():
 
     # Kvaerno5 (stiff ESDIRK) vs Tsit5 at equal accuracy, on two cells x 10 draws.
     c, p, th = problem(10, [[0.0, 0.0], [0.5, 0.1]])
-    ref = batch.run_batch(mission, c, p, th, options("dopri8", 1e-10, block=10))
+    ref = run(mission, c, p, th, options("dopri8", 1e-10, block=10))
     comparison = []
     stiff = [("tsit5", 3e-5), ("tsit5", 1e-5), ("kvaerno5", 3e-5), ("kvaerno5", 1e-5)]
     for solver, rtol in stiff if "stiff" in sections else []:
         opts = options(solver, rtol, block=10)
-        out, first, warm = timed(
-            lambda opts=opts: batch.run_batch(mission, c, p, th, opts), repeats=1
-        )
+        out, first, warm = timed(lambda opts=opts: run(mission, c, p, th, opts), repeats=1)
         err = float(jnp.max(jnp.linalg.norm(out.release_position - ref.release_position, axis=-1)))
         comparison.append(
             {
@@ -265,7 +272,7 @@ def main():
     for i in range(p.shape[0]):
         jax.block_until_ready(one(p[i], th[i], c[0]))
     loop = (time.perf_counter() - start) / p.shape[0]
-    _, _, warm = timed(lambda: batch.run_batch(mission, c, p, th, options("tsit5", 3e-5)))
+    _, _, warm = timed(lambda: run(mission, c, p, th, options("tsit5", 3e-5)))
     results["loop_vs_batched"] = {
         "python_loop_per_trajectory_ms": 1e3 * loop,
         "batched_per_trajectory_ms": 1e3 * warm / p.shape[0],

@@ -37,10 +37,10 @@ def run():
     import jax
     import jax.numpy as jnp
     import numpy as np
+    from rocketjax.batch import _block_field, _with_cant
 
     import rocketjax as rj  # noqa: F401  (enables float64)
     from rocketjax import paper, sampling
-    from rocketjax.batch import _block_field, _with_cant
     from rocketjax.dynamics import initial_state
 
     mission = paper.paper_mission()

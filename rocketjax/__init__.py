@@ -16,6 +16,21 @@ from .geometry import Cylinder, FinSet, NoseCone, Transition  # noqa: E402
 from .gravity import gravity_acceleration  # noqa: E402
 from .mass import MassProperties  # noqa: E402
 from .mission import ExternalLoad, Launch, Mission, Timeline  # noqa: E402
+from .montecarlo.batch import BatchOptions, BatchResults, cant_grid, run_batch  # noqa: E402
+from .montecarlo.distributions import (  # noqa: E402
+    Normal,
+    ThrustMisalignment,
+    TruncatedNormal,
+    Uniform,
+)
+from .montecarlo.outputs import (  # noqa: E402
+    Apogee,
+    MaxAngleOfAttack,
+    MaxDynamicPressure,
+    MaxSpin,
+    Release,
+)
+from .montecarlo.uncertainty import Assignments, Source, Uncertainty  # noqa: E402
 from .motor import SolidMotor  # noqa: E402
 from .rocket import Rocket, Stage  # noqa: E402
 
@@ -23,6 +38,22 @@ __version__ = "0.1.0"
 
 __all__ = [
     "AeroTable",
+    "Apogee",
+    "Assignments",
+    "BatchOptions",
+    "BatchResults",
+    "MaxAngleOfAttack",
+    "MaxDynamicPressure",
+    "MaxSpin",
+    "Normal",
+    "Release",
+    "Source",
+    "ThrustMisalignment",
+    "TruncatedNormal",
+    "Uncertainty",
+    "Uniform",
+    "cant_grid",
+    "run_batch",
     "AtmosphereState",
     "Cylinder",
     "ExternalLoad",

@@ -7,7 +7,7 @@ import time
 
 import numpy as np
 
-from .cli_checks import check_arguments, degree_pair
+from .cli_checks import MAX_INDEX, check_arguments, degree_list
 
 
 def _use_all_cores():
@@ -42,8 +42,8 @@ def _print_json(obj) -> None:
 def _validate(args) -> int:
     import jax
 
-    from . import paper
     from .flight import SolverOptions, simulate
+    from .studies.paper import rocket as paper
 
     ts = np.round(np.arange(0.0, 2.0 + 1e-9, 0.01), 10)
     options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
@@ -92,25 +92,81 @@ def _validate(args) -> int:
     return 0
 
 
+def _indexed(args, name, count):
+    """Values of ``--{name}1`` ... ``--{name}{count}`` (None where not given)."""
+    return [getattr(args, f"{name}{k}", None) for k in range(1, count + 1)]
+
+
+def _load(args):
+    """(mission, file uncertainty specs, rocket description) of ``--rocket`` (default: the
+    shipped paper rocket file); a bad file stops with exit status 2 before any work."""
+    from .rocketfile_cli import load_for_cli
+
+    return load_for_cli(args)
+
+
+def _check_indices(args, mission):
+    """Reject per-stage / per-fin-set options beyond this rocket's stages / fin sets."""
+    n_stages, n_fins = mission.rocket.num_stages, len(mission.rocket.fin_sets)
+    for name, count, what in (
+        ("cant", n_fins, "fin sets"),
+        ("phi", n_stages, "stages"),
+        ("theta", n_stages, "stages"),
+        ("max_spin", n_stages, "stages"),
+    ):
+        for k in range(count + 1, MAX_INDEX + 1):
+            if getattr(args, f"{name}{k}", None) is not None:
+                option = f"--{name.replace('_', '-')}{k}"
+                args.subparser.error(
+                    f"{option}: this rocket has {count} {what} (allowed: --"
+                    f"{name.replace('_', '-')}1 ... {count})"
+                    if count
+                    else f"{option}: this rocket has no {what}"
+                )
+
+
+def _with_overrides(args, mission):
+    """The mission with the given --cantJ, --phiK, --thetaK (degrees) applied."""
+    import math
+
+    import equinox as eqx
+
+    rocket = mission.rocket
+    cants = [float(c) for c in np.degrees(np.asarray(rocket.cant_angles()))]
+    for j, value in enumerate(_indexed(args, "cant", len(cants))):
+        if isinstance(value, float):
+            cants[j] = value
+    if cants:
+        rocket = rocket.with_cant([math.radians(c) for c in cants])
+    for k in range(rocket.num_stages):
+        phi, theta = getattr(args, f"phi{k + 1}", None), getattr(args, f"theta{k + 1}", None)
+        if phi is None and theta is None:
+            continue
+        motor = rocket.stages[k].motor
+        rocket = rocket.with_misalignment(
+            k,
+            math.radians(phi) if phi is not None else motor.thrust_misalignment,
+            math.radians(theta) if theta is not None else motor.thrust_misalignment_azimuth,
+        )
+    return eqx.tree_at(lambda m: m.rocket, mission, rocket)
+
+
 def _fly(args) -> int:
     from pathlib import Path
 
-    from . import nominal
+    from . import flight_summary
     from .flight import SolverOptions
 
-    mission = nominal.paper_flight_mission(
-        args.cant1, args.cant2, args.phi1, args.theta1, args.phi2, args.theta2
-    )
+    mission, _, described = _load(args)
+    _check_indices(args, mission)
+    mission = _with_overrides(args, mission)
     options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
     start = time.perf_counter()
-    flight = nominal.fly(mission, options)
+    flight = flight_summary.fly(mission, options)
     elapsed = time.perf_counter() - start
-    summary = nominal.summarise(mission, flight)
+    summary = flight_summary.summarise(mission, flight)
     summary["solver"].update(name=args.solver, rtol=args.rtol, wall_time_s=elapsed)
-    summary["inputs"] = {
-        f"{name}_deg": getattr(args, name)
-        for name in ("cant1", "cant2", "phi1", "theta1", "phi2", "theta2")
-    }
+    summary["inputs"] = {"rocket": described, **_angles_echo(mission)}
     if args.json:
         _print_json(summary)
         if summary["solver"]["status"] != "success":
@@ -122,13 +178,11 @@ def _fly(args) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    label = (
-        f"δ1 {args.cant1:g}°, δ2 {args.cant2:g}°, φ1 {args.phi1:g}°, θ1 {args.theta1:g}°, "
-        f"φ2 {args.phi2:g}°, θ2 {args.theta2:g}°"
-    )
-    png = plot_flight({label: flight}, out / "flight.png", title="rocketjax fly: paper rocket")
+    label = ", ".join(f"{k} {v:g}°" for k, v in summary["inputs"].items() if k != "rocket")
+    name = described["name"]
+    png = plot_flight({label: flight}, out / "flight.png", title=f"rocketjax fly: {name}")
     r = summary["release"]
-    print(f"paper rocket, {label}")
+    print(f"{name}, {label}")
     print(f"{'event':<22} {'t (s)':>7} {'speed (m/s)':>12} {'Mach':>6} {'altitude (m)':>13}")
     for e in summary["events"]:
         print(
@@ -148,6 +202,16 @@ def _fly(args) -> int:
     return 0
 
 
+def _angles_echo(mission) -> dict:
+    """The flown cants (per fin set) and misalignments (per stage), degrees."""
+    rocket = mission.rocket
+    echo = {f"cant{j + 1}_deg": float(np.degrees(c)) for j, c in enumerate(rocket.cant_angles())}
+    for k, stage in enumerate(rocket.stages):
+        echo[f"phi{k + 1}_deg"] = float(np.degrees(stage.motor.thrust_misalignment))
+        echo[f"theta{k + 1}_deg"] = float(np.degrees(stage.motor.thrust_misalignment_azimuth))
+    return echo
+
+
 def _degrees_list(text):
     try:
         return [float(v) for v in text.split(",") if v.strip()]
@@ -158,8 +222,8 @@ def _degrees_list(text):
 
 
 def _batch_options(args):
-    from .batch import BatchOptions
     from .flight import SolverOptions
+    from .montecarlo.batch import BatchOptions
 
     return BatchOptions(
         solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
@@ -167,61 +231,87 @@ def _batch_options(args):
     )
 
 
-def _area_gradient(args, mission) -> dict:
+def _outputs(args):
+    from .montecarlo.outputs import OUTPUTS
+
+    return tuple(OUTPUTS[name]() for name in args.outputs)
+
+
+def _uncertainty(args, mission, specs):
+    """The rocket file's uncertainty sources, or (none given) thrust misalignment of every stage,
+    φ ~ N(0, 0.1°), θ ~ U(0°, 180°); ``--misaligned K`` keeps stage K's misalignment only."""
+    from .montecarlo.uncertainty import default_misalignment, from_specs
+
+    uncertainty = from_specs(specs) if specs else default_misalignment(mission.rocket.num_stages)
+    if args.misaligned != "all":
+        uncertainty = uncertainty.misalignment_stages([int(args.misaligned) - 1])
+    return uncertainty
+
+
+def _area_gradient(args, mission, uncertainty) -> dict:
     """d(ellipse area)/d(cant) in km²/deg by reverse-mode AD, on the same draws."""
     import jax
 
-    from .batch import BatchOptions
-    from .gradients import area_and_gradient_per_degree
-    from .sampling import draw, paper_distribution
+    from .montecarlo.batch import BatchOptions
+    from .montecarlo.gradients import area_and_gradient_per_degree
 
-    distribution = paper_distribution(mission.rocket.num_stages)
-    draws = draw(jax.random.key(args.seed), args.draws, distribution)
+    standard = uncertainty.sample(jax.random.key(args.seed), args.draws, mission)
     options = BatchOptions(
         solver=_batch_options(args).solver, block_size=min(args.draws, 100), progress=False
     )
-    area, grad, _ = area_and_gradient_per_degree(
-        mission, [args.cant1, args.cant2], draws, distribution, options
-    )
+    cants = np.degrees(np.asarray(mission.rocket.cant_angles()))
+    area, grad, _ = area_and_gradient_per_degree(mission, cants, uncertainty, standard, options)
     return {
-        "area_km2_per_deg": {"cant1": float(grad[0]), "cant2": float(grad[1])},
+        "area_km2_per_deg": {f"cant{j + 1}": float(g) for j, g in enumerate(np.asarray(grad))},
         "area_km2": float(area),
         "note": "exact derivative of the reported statistic on the same draws, including its "
         "ripple in the cant angles",
     }
 
 
+def _describe_uncertainty(uncertainty) -> list:
+    return [
+        {"name": s.name, "path": s.path, "distribution": type(s.distribution).__name__}
+        for s in uncertainty.sources
+    ]
+
+
 def _dispersion(args) -> int:
     from pathlib import Path
 
-    from . import paper
-    from .study import run_dispersion
+    from .montecarlo.dispersion import run_dispersion
 
-    mission = paper.paper_mission()
+    mission, specs, described = _load(args)
+    _check_indices(args, mission)
+    mission = _with_overrides(args, mission)
+    uncertainty = _uncertainty(args, mission, specs)
     start = time.perf_counter()
-    outputs, cells = run_dispersion(
+    results, cells = run_dispersion(
         mission,
-        [[args.cant1, args.cant2]],
+        uncertainty,
         args.draws,
         args.seed,
-        args.misaligned,
+        outputs=_outputs(args),
         options=_batch_options(args),
     )
     elapsed = time.perf_counter() - start
     result = {
         "inputs": {
-            "cant1_deg": args.cant1,
-            "cant2_deg": args.cant2,
+            "rocket": described,
+            **{k: v for k, v in _angles_echo(mission).items() if k.startswith("cant")},
             "draws": args.draws,
             "seed": args.seed,
             "misaligned": args.misaligned,
+            "uncertainty": _describe_uncertainty(uncertainty),
+            "outputs": list(args.outputs),
             "solver": args.solver,
             "rtol": args.rtol,
         },
         **cells[0],
+        "wall_time_s": elapsed,
     }
     if args.grad:
-        result["grad"] = _area_gradient(args, mission)
+        result["grad"] = _area_gradient(args, mission, uncertainty)
     if args.json:
         _print_json(result)
         return 0
@@ -229,54 +319,77 @@ def _dispersion(args) -> int:
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    label = f"δ1 {args.cant1:g}°, δ2 {args.cant2:g}°, misaligned: {args.misaligned}"
-    png = plot_release_points({label: (outputs, 0)}, out / "dispersion.png")
+    cants = ", ".join(
+        f"δ{j + 1} {np.degrees(c):g}°" for j, c in enumerate(mission.rocket.cant_angles())
+    )
+    label = f"{cants}; {', '.join(uncertainty.names)}"
+    png = plot_release_points({label: (results, 0)}, out / "dispersion.png")
     e = result["ellipse"]
     print(
-        f"paper rocket, {label}: {result['n']} draws (seed {args.seed}), {result['failed']} failed"
+        f"{described['name']}, {label}: {result['n']} draws (seed {args.seed}), "
+        f"{result['failed']} failed"
     )
     print(
         f"95 % ellipse: area {e['area_km2']:.2f} km², centre ({e['center_m'][0] / 1e3:.3f}, "
         f"{e['center_m'][1] / 1e3:.3f}) km, semi-axes {e['semi_axes_m'][0] / 1e3:.3f} x "
         f"{e['semi_axes_m'][1] / 1e3:.3f} km at {e['angle_deg']:.1f}°"
     )
+    spins = " / ".join(f"{v:.2f}" for v in result.get("max_spin_rad_s", {}).values())
     print(
         f"mean release altitude {result['release_mean_altitude_m'] / 1e3:.3f} km; mean max "
-        f"spin {result['max_spin_rad_s']['burn1']:.2f} / "
-        f"{result['max_spin_rad_s']['burn2']:.2f} rad/s (burn 1 / burn 2)"
+        f"spin per burn {spins} rad/s"
     )
     print(f"{elapsed:.1f} s (compile included); plot: {png}")
     if "grad" in result:
-        g = result["grad"]["area_km2_per_deg"]
-        print(
-            f"d area / d δ1 = {g['cant1']:.2f} km²/deg, d area / d δ2 = {g['cant2']:.2f} km²/deg "
-            "(exact derivative of this statistic, ripple included)"
+        g = ", ".join(
+            f"d area / d δ{k[4:]} = {v:.2f}" for k, v in result["grad"]["area_km2_per_deg"].items()
         )
+        print(f"{g} km²/deg (exact derivative of this statistic, ripple included)")
     return 0
 
 
 def _sweep(args) -> int:
     import itertools
 
-    from . import paper
-    from .study import run_dispersion
+    from .montecarlo.batch import cant_grid
+    from .montecarlo.dispersion import run_dispersion
 
-    grid = list(itertools.product(args.cant1, args.cant2))
+    mission, specs, described = _load(args)
+    _check_indices(args, mission)
+    n_fins = len(mission.rocket.fin_sets)
+    if n_fins == 0:
+        args.subparser.error("sweep: this rocket has no fin sets to sweep")
+    nominal = [float(c) for c in np.degrees(np.asarray(mission.rocket.cant_angles()))]
+    lists = []
+    for j, value in enumerate(_indexed(args, "cant", n_fins)):
+        lists.append(value if value is not None else (PAPER_GRID if j < 2 else [nominal[j]]))
+    grid = list(itertools.product(*lists))
+    uncertainty = _uncertainty(args, mission, specs)
     start = time.perf_counter()
     _, cells = run_dispersion(
-        paper.paper_mission(), grid, args.draws, args.seed, options=_batch_options(args)
+        mission,
+        uncertainty,
+        args.draws,
+        args.seed,
+        cells=cant_grid(mission, np.radians(grid)),
+        outputs=_outputs(args),
+        options=_batch_options(args),
     )
     elapsed = time.perf_counter() - start
     rows = [
-        dict(cell, cant1_deg=c1, cant2_deg=c2) for (c1, c2), cell in zip(grid, cells, strict=True)
+        dict(cell, **{f"cant{j + 1}_deg": c for j, c in enumerate(cants)})
+        for cants, cell in zip(grid, cells, strict=True)
     ]
     if args.json:
         _print_json(
             {
+                "rocket": described,
                 "draws": args.draws,
                 "seed": args.seed,
-                "cant1_deg": args.cant1,
-                "cant2_deg": args.cant2,
+                **{f"cant{j + 1}_deg": lists[j] for j in range(n_fins)},
+                "uncertainty": _describe_uncertainty(uncertainty),
+                "solver": args.solver,
+                "rtol": args.rtol,
                 "cells": rows,
                 "wall_time_s": elapsed,
             }
@@ -285,27 +398,38 @@ def _sweep(args) -> int:
     reference = rows[0]["ellipse"]["area_km2"]
     print(f"{len(grid)} cells x {args.draws} draws, batched: {elapsed:.1f} s (compile included)")
     print("norm. = area / area of the first cell")
-    print(
-        f"{'δ1 (°)':>7} {'δ2 (°)':>7} {'area km²':>9} {'norm.':>6} {'alt. km':>8} "
-        f"{'ω1 rad/s':>9} {'ω2 rad/s':>9} {'failed':>6}"
-    )
+    head = " ".join(f"{f'δ{j + 1} (°)':>7}" for j in range(n_fins))
+    n_stages = mission.rocket.num_stages
+    spins = " ".join(f"{f'ω{k + 1} rad/s':>9}" for k in range(n_stages))
+    print(f"{head} {'area km²':>9} {'norm.':>6} {'alt. km':>8} {spins} {'failed':>6}")
     for row in rows:
+        cants = " ".join(f"{row[f'cant{j + 1}_deg']:7.2f}" for j in range(n_fins))
+        spin = " ".join(f"{v:9.2f}" for v in row["max_spin_rad_s"].values())
         print(
-            f"{row['cant1_deg']:7.2f} {row['cant2_deg']:7.2f} "
-            f"{row['ellipse']['area_km2']:9.2f} {row['ellipse']['area_km2'] / reference:6.3f} "
-            f"{row['release_mean_altitude_m'] / 1e3:8.3f} "
-            f"{row['max_spin_rad_s']['burn1']:9.2f} {row['max_spin_rad_s']['burn2']:9.2f} "
-            f"{row['failed']:6d}"
+            f"{cants} {row['ellipse']['area_km2']:9.2f} "
+            f"{row['ellipse']['area_km2'] / reference:6.3f} "
+            f"{row['release_mean_altitude_m'] / 1e3:8.3f} {spin} {row['failed']:6d}"
         )
     return 0
 
 
 def _optimize(args) -> int:
-    from . import paper
-    from .batch import BatchOptions
     from .flight import SolverOptions
+    from .montecarlo.batch import BatchOptions
     from .optimize import optimize_cant
 
+    mission, _, _ = _load(args)
+    _check_indices(args, mission)
+    n_fins, n_stages = len(mission.rocket.fin_sets), mission.rocket.num_stages
+    if n_fins == 0:
+        args.subparser.error("optimize: this rocket has no fin sets")
+    start = args.start if args.start is not None else [0.3, 0.05][:n_fins] + [0.0] * (n_fins - 2)
+    if len(start) != n_fins:
+        args.subparser.error(
+            f"--start {','.join(f'{v:g}' for v in start)}: this rocket has {n_fins} fin sets; "
+            f"give {n_fins} comma-separated cants"
+        )
+    limits = [v if v is not None else 26.0 for v in _indexed(args, "max_spin", n_stages)]
     log = (lambda *a, **k: print(*a, file=sys.stderr, **k)) if args.json else print
     options = BatchOptions(
         solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
@@ -314,9 +438,9 @@ def _optimize(args) -> int:
     )
     try:
         result = optimize_cant(
-            paper.paper_mission(),
-            args.start,
-            (args.max_spin1, args.max_spin2),
+            mission,
+            start,
+            limits,
             args.draws,
             args.seed,
             args.iterations,
@@ -330,19 +454,23 @@ def _optimize(args) -> int:
     if args.json:
         _print_json({k: v for k, v in result.items() if k != "path"} | {"path": result["path"]})
         return 0
+    cants = ", ".join(f"δ{j + 1} {c:.4f}°" for j, c in enumerate(result["cant_deg"]))
+    spins = " / ".join(f"{v:.2f}" for v in result["max_spin_rad_s"].values())
     print(
-        f"best: δ1 {result['cant1_deg']:.4f}°, δ2 {result['cant2_deg']:.4f}°, area "
-        f"{result['area_km2']:.2f} km², max spin {result['max_spin_rad_s']['burn1']:.2f} / "
-        f"{result['max_spin_rad_s']['burn2']:.2f} rad/s (iteration {result['best_iteration']})"
+        f"best: {cants}, area {result['area_km2']:.2f} km², max spin {spins} rad/s "
+        f"(iteration {result['best_iteration']})"
     )
     return 0
 
 
 def _reproduce(args) -> int:
-    from .report import reproduce
+    from .studies.paper.report import reproduce
 
     reproduce(args.out, quick=args.quick, draws=args.draws, seed=args.seed)
     return 0
+
+
+PAPER_GRID = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 
 
 EXPLICIT_SOLVERS = ["tsit5", "dopri5", "dopri8"]
@@ -376,20 +504,70 @@ def _add_batch_arguments(parser, draws_help="Monte Carlo draws, >= 3 (default 10
     )
 
 
-def _add_per_stage_arguments(parser, name, what, default=0.0, metavar="DEG"):
-    """``--{name}1``, ``--{name}2``: one float per stage; ``what`` gives the meaning and unit."""
-    for k in (1, 2):
+def _add_indexed_arguments(parser, name, what, metavar="DEG", type=float, default_text=""):
+    """``--{name}1`` ... ``--{name}4`` (one per stage or fin set; default None = the rocket
+    file's value)."""
+    for k in range(1, MAX_INDEX + 1):
         parser.add_argument(
             f"--{name}{k}",
-            type=float,
-            default=default,
+            type=type,
+            default=None,
             metavar=metavar,
-            help=f"stage-{k} {what} (default {default:g})",
+            help=f"{what} {k}{default_text}" if k == 1 else argparse.SUPPRESS,
         )
 
 
+def _add_rocket_argument(parser):
+    parser.add_argument(
+        "--rocket",
+        default=None,
+        metavar="FILE",
+        help="rocket file (TOML, docs/rocket_file.md; default: the paper rocket)",
+    )
+
+
 def _add_cant_arguments(parser):
-    _add_per_stage_arguments(parser, "cant", f"fin cant, degrees, {CANT_RANGE}")
+    _add_indexed_arguments(
+        parser,
+        "cant",
+        f"fin cant, degrees, {CANT_RANGE}, of fin set",
+        default_text=" (--cant2 ... for the next sets; default: the rocket file's)",
+    )
+
+
+def _add_misalignment_arguments(parser):
+    _add_indexed_arguments(
+        parser,
+        "phi",
+        "thrust misalignment angle, degrees, |phi| <= 10, of stage",
+        default_text=" (--phi2 ... for the next stages; default: the rocket file's)",
+    )
+    _add_indexed_arguments(
+        parser,
+        "theta",
+        "misalignment azimuth, degrees, of stage",
+        default_text=" (--theta2 ...; default: the rocket file's)",
+    )
+
+
+def _add_dispersion_arguments(parser):
+    from .montecarlo.outputs import OUTPUTS
+
+    parser.add_argument(
+        "--misaligned",
+        default="all",
+        choices=["all", "both"] + [str(k) for k in range(1, MAX_INDEX + 1)],
+        help="which stages' thrust misalignment is drawn: all (default; 'both' is the same) or "
+        "one stage",
+    )
+    parser.add_argument(
+        "--outputs",
+        type=lambda text: [v.strip() for v in text.split(",") if v.strip()],
+        default=["release", "max_spin"],
+        metavar="LIST",
+        help=f"comma-separated outputs per draw, from {', '.join(OUTPUTS)} (default "
+        "release,max_spin)",
+    )
 
 
 def build_parser() -> argparse.ArgumentParser:
@@ -413,35 +591,30 @@ def build_parser() -> argparse.ArgumentParser:
     fly = command(
         "fly",
         _fly,
-        help="fly the paper rocket with the panel-method tables",
-        description="One flight of the paper rocket. Without --json: a readable summary and "
-        "one PNG figure (altitude, downrange and lateral position, speed, spin rate vs time) "
-        "in --out.",
+        help="fly a rocket (default: the paper rocket)",
+        description="One flight. Without --json: a readable summary and one PNG figure "
+        "(altitude, downrange and lateral position, speed, spin rate vs time) in --out.",
     )
+    _add_rocket_argument(fly)
     _add_cant_arguments(fly)
-    _add_per_stage_arguments(fly, "phi", "thrust misalignment angle, degrees, |phi| <= 10")
-    _add_per_stage_arguments(fly, "theta", "misalignment azimuth, degrees")
+    _add_misalignment_arguments(fly)
     fly.add_argument(
         "--json", action="store_true", help="print one JSON object on stdout (no plots)"
     )
     fly.add_argument("--out", default="out", help="folder for the PNG figure (default ./out)")
     _add_solver_arguments(fly, rtol=1e-8)
 
-    disp = command("dispersion", _dispersion, help="Monte Carlo dispersion of one cant cell")
+    disp = command("dispersion", _dispersion, help="Monte Carlo dispersion of one design")
+    _add_rocket_argument(disp)
     _add_cant_arguments(disp)
     _add_batch_arguments(disp)
     _add_solver_arguments(disp, rtol=3e-5)
-    disp.add_argument(
-        "--misaligned",
-        default="both",
-        choices=["both", "1", "2"],
-        help="which stages' thrust is misaligned (default both)",
-    )
+    _add_dispersion_arguments(disp)
     disp.add_argument("--out", default="out", help="folder for the PNG (default ./out)")
     disp.add_argument(
         "--grad",
         action="store_true",
-        help="add d(area)/d(cant1, cant2) in km²/deg (reverse-mode AD; draws <= 100 or a "
+        help="add d(area)/d(cant) per fin set in km²/deg (reverse-mode AD; draws <= 100 or a "
         "multiple of 100)",
     )
 
@@ -449,23 +622,29 @@ def build_parser() -> argparse.ArgumentParser:
         "optimize",
         _optimize,
         help="gradient-based cant tuning under spin limits",
-        description="Minimise the 95 % ellipse area over (cant1, cant2) with optax Adam, under "
-        "the mean max spin limits. Runs on one CPU device (reverse mode does not go through "
-        "the multi-device batch). With --json the per-iteration log goes to stderr.",
+        description="Minimise the 95 % ellipse area over the fin cants with optax Adam, under "
+        "the mean max spin limits (one per burn). Runs on one CPU device (reverse mode does not "
+        "go through the multi-device batch). With --json the per-iteration log goes to stderr.",
     )
+    _add_rocket_argument(opt)
     _add_batch_arguments(
         opt, "draws of the smooth objective, even, >= 4; <= 100 or a multiple of 100 (default 100)"
     )
     _add_solver_arguments(opt, rtol=1e-6, solvers=EXPLICIT_SOLVERS)
-    _add_per_stage_arguments(
-        opt, "max-spin", "limit on the mean max spin in its burn, rad/s, > 0", 26.0, "RAD_S"
+    _add_indexed_arguments(
+        opt,
+        "max-spin",
+        "limit on the mean max spin, rad/s, > 0, in the burn of stage",
+        metavar="RAD_S",
+        default_text=" (--max-spin2 ...; default 26 each)",
     )
     opt.add_argument(
         "--start",
-        type=degree_pair,
-        default="0.3,0.05",
-        metavar="DEG,DEG",
-        help="starting (cant1, cant2), degrees, each in [0, 9.95] (default 0.3,0.05)",
+        type=degree_list,
+        default=None,
+        metavar="DEG,...",
+        help="starting cants, one per fin set, degrees, each in [0, 9.95] (default 0.3,0.05 for "
+        "two fin sets; 0.3 for one)",
     )
     opt.add_argument(
         "--iterations", type=int, default=30, help="Adam iterations, >= 1 (default 30)"
@@ -478,18 +657,20 @@ def build_parser() -> argparse.ArgumentParser:
         help="Adam step size, degrees, > 0 (default 0.01)",
     )
 
-    paper_grid = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
     sweep = command("sweep", _sweep, help="dispersion over a cant grid in one batched call")
+    _add_rocket_argument(sweep)
     _add_batch_arguments(sweep)
     _add_solver_arguments(sweep, rtol=3e-5)
-    for k in (1, 2):
-        sweep.add_argument(
-            f"--cant{k}",
-            type=_degrees_list,
-            default=paper_grid,
-            metavar="LIST",
-            help=f"comma-separated stage-{k} cants, degrees, {CANT_RANGE} (default 0,0.1,...,0.5)",
-        )
+    _add_dispersion_arguments(sweep)
+    _add_indexed_arguments(
+        sweep,
+        "cant",
+        f"comma-separated cants, degrees, {CANT_RANGE}, of fin set",
+        metavar="LIST",
+        type=_degrees_list,
+        default_text=" (--cant2 ...; default 0,0.1,...,0.5 for fin sets 1 and 2, the rocket "
+        "file's cant for the others)",
+    )
 
     rep = command("reproduce", _reproduce, help="the paper's Sect. 3 study -> Markdown report")
     rep.add_argument(

@@ -9,15 +9,18 @@ from pathlib import Path
 from .geometry import MAX_CANT
 from .motor import MAX_MISALIGNMENT
 
+#: Per-stage and per-fin-set options go up to this index (--cant1 ... --cant4).
+MAX_INDEX = 4
 
-def degree_pair(text: str) -> list[float]:
-    """argparse type of ``DEG,DEG`` options: two numbers."""
+
+def degree_list(text: str) -> list[float]:
+    """argparse type of ``DEG,DEG,...`` options: one or more numbers."""
     try:
         values = [float(v) for v in text.split(",")]
     except ValueError:
         values = []
-    if len(values) != 2:
-        raise argparse.ArgumentTypeError(f"expected DEG,DEG (two numbers), got {text!r}")
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected DEG,DEG,... (numbers), got {text!r}")
     return values
 
 
@@ -36,7 +39,8 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
     def attribute(name):
         return getattr(args, name, None)
 
-    for name in ("cant1", "cant2"):
+    indices = range(1, MAX_INDEX + 1)
+    for name in (f"cant{k}" for k in indices):
         value = attribute(name)
         if isinstance(value, float):
             within(f"--{name}", value, -max_cant, max_cant, "deg")
@@ -45,10 +49,10 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
                 parser.error(f"--{name}: give at least one cant angle (comma-separated degrees)")
             for v in value:
                 within(f"--{name}", v, -max_cant, max_cant, "deg")
-    for name in ("phi1", "phi2"):
+    for name in (f"phi{k}" for k in indices):
         if attribute(name) is not None:
             within(f"--{name}", attribute(name), -max_phi, max_phi, "deg")
-    for name in ("theta1", "theta2"):
+    for name in (f"theta{k}" for k in indices):
         if attribute(name) is not None and not math.isfinite(attribute(name)):
             parser.error(f"--{name} {attribute(name):g}: must be a finite angle in degrees")
     rtol = attribute("rtol")
@@ -66,17 +70,30 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
                 f"--draws {draws}: gradients run in blocks of 100 draws; give <= 100 or a "
                 "multiple of 100"
             )
-    if attribute("grad") and args.misaligned != "both":
-        parser.error(f"--grad is implemented for --misaligned both, not {args.misaligned!r}")
+    if attribute("misaligned") == "both":
+        args.misaligned = "all"
+    outputs = attribute("outputs")
+    if outputs is not None:
+        from .montecarlo.outputs import OUTPUTS
+
+        unknown = [o for o in outputs if o not in OUTPUTS]
+        if unknown or not outputs or len(set(outputs)) != len(outputs):
+            parser.error(
+                f"--outputs {','.join(outputs)}: allowed: distinct names from {', '.join(OUTPUTS)}"
+            )
+        if "release" not in outputs:
+            parser.error("--outputs: the release output is needed for the ellipse; add release")
     if args.command == "optimize":
-        for option, value in (("--max-spin1", args.max_spin1), ("--max-spin2", args.max_spin2)):
-            positive(option, value, "rad/s")
+        for k in indices:
+            value = attribute(f"max_spin{k}")
+            if value is not None:
+                positive(f"--max-spin{k}", value, "rad/s")
         positive("--learning-rate", args.learning_rate, "deg")
         if args.iterations < 1:
             parser.error(f"--iterations {args.iterations}: must be >= 1")
         from .optimize import SPIN_MODEL_STEP_DEG  # the spin model steps forward from start
 
-        for value in args.start:
+        for value in args.start or ():
             within("--start", value, 0.0, max_cant - SPIN_MODEL_STEP_DEG, "deg")
     out = attribute("out")
     if out is not None and Path(out).exists() and not Path(out).is_dir():

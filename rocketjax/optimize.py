@@ -1,13 +1,14 @@
-"""Gradient-based fin-cant tuning: minimise the 95 % ellipse area over (δ1, δ2) subject to
-spin limits, with optax.
+"""Gradient-based fin-cant tuning: minimise the 95 % ellipse area of the release points over the
+cants of every fin set (δ1, δ2, ...) subject to a spin limit per burn, with optax.
 
-The objective is the ellipse area of a fixed set of draws (common random numbers) drawn from
-``smooth_distribution``: stratified azimuths (K evenly spaced θ per φ draw) plus antithetic
-upper-stage angles. With plain random draws the area ripples with the stage-2 cant (period
-~0.001°, amplitude ~0.08 %, so its slope swamps the trend); the smooth objective cuts that
-ripple to ~0.0003 % (``benchmarks/RESULTS.md``). Adam steps are projected onto the spin limits
-through a linear spin model (the spin is linear in the cants to ~0.1 %); the best iterate whose
-actual mean max spins meet the limits is returned.
+The objective is the ellipse area of a fixed set of draws (common random numbers) of an
+``Uncertainty``; the default, ``smooth_uncertainty``, is thrust misalignment of every stage with
+stratified azimuths (K evenly spaced θ per φ draw) plus antithetic upper-stage angles. With plain
+random draws the area ripples with the stage-2 cant (the stage-2 roll angle at its ignition moves
+by ~2π per few thousandths of a degree, so the ripple's slope swamps the trend); the smooth
+objective cuts that ripple (``benchmarks/RESULTS.md``). Adam steps are projected onto the spin
+limits through a linear spin model (the spin is linear in the cants to ~0.1 %); the best iterate
+whose actual mean max spins meet the limits is returned.
 """
 
 import math
@@ -17,19 +18,22 @@ import jax.numpy as jnp
 import numpy as np
 import optax
 
-from .batch import BatchOptions
 from .flight import SolverOptions
-from .gradients import area_and_gradient_per_degree
-from .mission import Mission
-from .sampling import MisalignmentDistribution, draw
+from .montecarlo.batch import BatchOptions, cant_grid, run_batch
+from .montecarlo.distributions import ThrustMisalignment
+from .montecarlo.gradients import area_and_gradient_per_degree
+from .montecarlo.uncertainty import Source, Uncertainty
 
 
-def smooth_distribution(num_stages=2, std_deg=0.1, azimuths=4) -> MisalignmentDistribution:
-    return MisalignmentDistribution(
+def smooth_uncertainty(num_stages=2, std_deg=0.1, azimuths=4) -> Uncertainty:
+    """Thrust misalignment of every stage, φ ~ N(0, ``std_deg``²), with stratified azimuths and
+    antithetic upper-stage angles (the smooth objective)."""
+    distribution = ThrustMisalignment(
         angle_std=[math.radians(std_deg)] * num_stages,
         stratified_azimuths=azimuths,
-        antithetic_upper_stages=True,
+        antithetic_upper_stages=num_stages > 1,
     )
+    return Uncertainty((Source("misalignment", distribution),))
 
 
 def default_options(num_draws) -> BatchOptions:
@@ -40,13 +44,14 @@ def default_options(num_draws) -> BatchOptions:
     )
 
 
-def make_objective(mission: Mission, draws, distribution, options):
+def make_objective(mission, uncertainty, standard, options):
     """A compiled ``cant_deg -> ((area_km2, stats), d area / d cant_deg)`` (shares its compile
-    with :func:`.gradients.area_and_gradient_per_degree` on the same shapes and options)."""
+    with :func:`.montecarlo.gradients.area_and_gradient_per_degree` on the same shapes and
+    options)."""
 
     def objective(cant_deg):
         area, grad, stats = area_and_gradient_per_degree(
-            mission, cant_deg, draws, distribution, options
+            mission, cant_deg, uncertainty, standard, options
         )
         return (area, stats), grad
 
@@ -58,18 +63,16 @@ def make_objective(mission: Mission, draws, distribution, options):
 SPIN_MODEL_STEP_DEG = 0.05
 
 
-def spin_model(mission: Mission, cant_deg, options, step_deg=SPIN_MODEL_STEP_DEG):
-    """Linear model of the max spin in each burn: ω(δ) = ω0 + J (δ - δ0), from one batched
-    forward call of three cells with no misalignment (spin barely depends on it)."""
-    from .batch import run_batch
-
-    base = jnp.asarray(cant_deg, dtype=float)
-    cells = jnp.stack([base, base.at[0].add(step_deg), base.at[1].add(step_deg)])
-    zeros = jnp.zeros((1, mission.rocket.num_stages))
+def spin_model(mission, cant_deg, options, step_deg=SPIN_MODEL_STEP_DEG):
+    """Linear model of the max spin in each burn: ω(δ) = ω0 + J (δ - δ0) (J: n_stages x
+    n_fin_sets), from one batched forward call of 1 + n_fin_sets cells with no misalignment (spin
+    barely depends on it)."""
+    base = np.asarray(cant_deg, dtype=float)
+    cells = np.vstack([base] + [base + step_deg * np.eye(base.size)[j] for j in range(base.size)])
     spins = np.asarray(
-        run_batch(mission, jnp.radians(cells), zeros, zeros, options).max_spin[:, 0]
+        run_batch(mission, None, cant_grid(mission, np.radians(cells)), options).max_spin[:, 0]
     )
-    jacobian = np.stack([(spins[1] - spins[0]) / step_deg, (spins[2] - spins[0]) / step_deg], 1)
+    jacobian = ((spins[1:] - spins[0]) / step_deg).T
     return spins[0], jacobian
 
 
@@ -89,7 +92,7 @@ def project(cant, base, spin0, jacobian, limits, iterations=50):
 
 
 def optimize_cant(
-    mission: Mission,
+    mission,
     start_deg=(0.3, 0.05),
     max_spin=(26.0, 26.0),
     num_draws=100,
@@ -98,15 +101,32 @@ def optimize_cant(
     learning_rate=0.01,
     options=None,
     log=print,
+    uncertainty: Uncertainty | None = None,
 ):
-    """Minimise the ellipse area over (δ1, δ2) in degrees with Adam, projecting each step onto
-    the spin limits (linearised spin model, refreshed at the start; the true mean max spin of
-    every iterate is checked). Returns a dict with the best feasible point (``cant1_deg``,
-    ``cant2_deg``, ``area_km2``, ``max_spin_rad_s``), ``iterations`` and the ``path``."""
-    distribution = smooth_distribution(mission.rocket.num_stages)
-    draws = draw(jax.random.key(seed), num_draws, distribution)
+    """Minimise the ellipse area over the fin cants (degrees, one per fin set) with Adam,
+    projecting each step onto the spin limits (one per stage's burn, rad/s; linearised spin
+    model, refreshed at the start; the true mean max spin of every iterate is checked).
+    ``uncertainty`` defaults to :func:`smooth_uncertainty`. Returns a dict with the best feasible
+    point (``cant_deg`` list, ``cant{j}_deg`` per fin set, ``area_km2``, ``max_spin_rad_s`` per
+    burn), ``iterations`` and the ``path``."""
+    rocket = mission.rocket
+    n_fins, n_stages = len(rocket.fin_sets), rocket.num_stages
+    if n_fins == 0:
+        raise ValueError("optimize_cant: the rocket has no fin sets")
+    if len(start_deg) != n_fins:
+        raise ValueError(
+            f"start_deg = {list(start_deg)}: the rocket has {n_fins} fin sets, so give {n_fins} "
+            "cants"
+        )
+    if len(max_spin) != n_stages:
+        raise ValueError(
+            f"max_spin = {list(max_spin)}: the rocket has {n_stages} stages, so give {n_stages} "
+            "limits (one per burn)"
+        )
+    uncertainty = smooth_uncertainty(n_stages) if uncertainty is None else uncertainty
+    standard = uncertainty.sample(jax.random.key(seed), num_draws, mission)
     options = default_options(num_draws) if options is None else options
-    objective = make_objective(mission, draws, distribution, options)
+    objective = make_objective(mission, uncertainty, standard, options)
     limits = np.asarray(max_spin, dtype=float)
     # 0.5 % margin: the linear spin model is good to ~0.1 % over the feasible region
     spin0, jacobian = spin_model(mission, start_deg, options)
@@ -123,19 +143,20 @@ def optimize_cant(
         feasible = bool(np.all(spin <= limits))
         point = {
             "iteration": iteration,
-            "cant1_deg": float(cant[0]),
-            "cant2_deg": float(cant[1]),
+            "cant_deg": [float(c) for c in np.asarray(cant)],
+            **{f"cant{j + 1}_deg": float(cant[j]) for j in range(n_fins)},
             "area_km2": area,
-            "max_spin_rad_s": {"burn1": float(spin[0]), "burn2": float(spin[1])},
+            "max_spin_rad_s": {f"burn{k + 1}": float(spin[k]) for k in range(n_stages)},
             "feasible": feasible,
             "grad_km2_per_deg": [float(g) for g in np.asarray(grad)],
         }
         path.append(point)
         if feasible and (best is None or area < best["area_km2"]):
             best = point
+        cants_text = " ".join(f"δ{j + 1} {float(cant[j]):.4f}°" for j in range(n_fins))
+        spins_text = " ".join(f"ω{k + 1} {spin[k]:6.2f}" for k in range(n_stages))
         log(
-            f"iter {iteration:3d}: δ1 {float(cant[0]):.4f}° δ2 {float(cant[1]):.4f}° "
-            f"area {area:8.3f} km² ω1 {spin[0]:6.2f} ω2 {spin[1]:6.2f} rad/s"
+            f"iter {iteration:3d}: {cants_text} area {area:8.3f} km² {spins_text} rad/s"
             f"{'' if feasible else '  (spin limit exceeded)'}"
         )
         updates, state = optimiser.update(grad, state)
@@ -145,8 +166,8 @@ def optimize_cant(
     if best is None:
         raise RuntimeError("no iterate met the spin limits; start inside them or relax them")
     return {
-        "cant1_deg": best["cant1_deg"],
-        "cant2_deg": best["cant2_deg"],
+        "cant_deg": best["cant_deg"],
+        **{f"cant{j + 1}_deg": best[f"cant{j + 1}_deg"] for j in range(n_fins)},
         "area_km2": best["area_km2"],
         "max_spin_rad_s": best["max_spin_rad_s"],
         "iterations": iterations,
@@ -154,5 +175,6 @@ def optimize_cant(
         "path": path,
         "draws": num_draws,
         "seed": seed,
-        "objective": "ellipse area, stratified azimuths (K=4) + antithetic upper stages",
+        "objective": "95 % ellipse area of the release points over fixed draws of "
+        + ", ".join(uncertainty.names),
     }

@@ -2,8 +2,8 @@
 
 import rocketjax_panel as rp
 
-from rocketjax import paper
 from rocketjax.aerogeometry import panel_configuration
+from rocketjax.studies.paper import rocket as paper
 
 
 def _geometry(config):

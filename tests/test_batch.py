@@ -8,6 +8,7 @@ import subprocess
 import sys
 import textwrap
 
+import batch_helpers
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -16,7 +17,8 @@ import pytest
 from conftest import synthetic_table
 
 import rocketjax as rj
-from rocketjax import batch, paper, sampling
+from rocketjax.montecarlo import batch
+from rocketjax.studies.paper import rocket as paper
 
 OPTIONS = batch.BatchOptions(
     solver=rj.SolverOptions(rtol=1e-8, atol=1e-8, max_steps=50_000),
@@ -35,10 +37,10 @@ def short_mission():
 @pytest.fixture(scope="module")
 def case():
     mission = short_mission()
-    dist = sampling.paper_distribution()
-    phi, theta = sampling.misalignment_angles(sampling.draw(jax.random.key(7), 5, dist), dist)
+    dist = batch_helpers.paper_misalignment()
+    phi, theta = batch_helpers.misalignment_angles(7, 5, dist)
     cants = jnp.radians(jnp.array([[0.0, 0.0], [0.3, 0.1]]))
-    out = batch.run_batch(mission, cants, phi, theta, OPTIONS)
+    out = batch_helpers.run_cants(mission, cants, phi, theta, OPTIONS)
     return mission, cants, phi, theta, out
 
 
@@ -80,7 +82,7 @@ def test_chunking_does_not_change_results(case):
     one_block_per_call = batch.BatchOptions(
         solver=OPTIONS.solver, block_size=3, max_blocks_per_call=1, progress=False
     )
-    chunked = batch.run_batch(mission, cants, phi, theta, one_block_per_call)
+    chunked = batch_helpers.run_cants(mission, cants, phi, theta, one_block_per_call)
     np.testing.assert_array_equal(
         np.asarray(chunked.release_position), np.asarray(out.release_position)
     )
@@ -88,12 +90,12 @@ def test_chunking_does_not_change_results(case):
 
 def test_failures_are_reported():
     mission = short_mission()
-    dist = sampling.paper_distribution()
-    phi, theta = sampling.misalignment_angles(sampling.draw(jax.random.key(1), 3, dist), dist)
+    dist = batch_helpers.paper_misalignment()
+    phi, theta = batch_helpers.misalignment_angles(1, 3, dist)
     starved = batch.BatchOptions(
         solver=rj.SolverOptions(rtol=1e-8, atol=1e-8, max_steps=20), block_size=3, progress=False
     )
-    out = batch.run_batch(mission, jnp.zeros((1, 2)), phi, theta, starved)
+    out = batch_helpers.run_cants(mission, jnp.zeros((1, 2)), phi, theta, starved)
     assert not bool(out.success.any())
     assert np.all(np.isnan(np.asarray(out.release_position)))
 
@@ -106,13 +108,13 @@ def test_results_do_not_depend_on_device_count(case):
         import json, sys
         sys.path.insert(0, "tests")
         import jax, jax.numpy as jnp
-        from rocketjax import batch, sampling
+        import batch_helpers
         from test_batch import OPTIONS, short_mission
         assert len(jax.devices()) == 2, jax.devices()
-        dist = sampling.paper_distribution()
-        phi, theta = sampling.misalignment_angles(sampling.draw(jax.random.key(7), 5, dist), dist)
+        dist = batch_helpers.paper_misalignment()
+        phi, theta = batch_helpers.misalignment_angles(7, 5, dist)
         cants = jnp.radians(jnp.array([[0.0, 0.0], [0.3, 0.1]]))
-        out = batch.run_batch(short_mission(), cants, phi, theta, OPTIONS)
+        out = batch_helpers.run_cants(short_mission(), cants, phi, theta, OPTIONS)
         print(json.dumps(out.release_position.tolist()))
         """
     )

@@ -59,10 +59,19 @@ def test_fly_json_has_the_documented_keys():
 
 
 def test_dispersion_json_has_the_documented_keys():
-    data = _json_command("dispersion", "--draws", "4", "--cant1", "0.2", "--json")
-    assert {"n", "failed", "ellipse", "release_mean_altitude_m", "max_spin_rad_s"} <= set(data)
-    assert set(data["ellipse"]) == {"area_km2", "center_m", "semi_axes_m", "angle_deg"}
+    data = _json_command(
+        "dispersion", "--draws", "4", "--cant1", "0.2", "--json", "--outputs", "release,apogee"
+    )
+    keys = {"n", "failed", "ellipse", "release_mean_altitude_m", "outputs", "ellipses"}
+    assert keys <= set(data)
+    assert {"area_km2", "center_m", "semi_axes_m", "angle_deg"} <= set(data["ellipse"])
+    assert set(data["ellipses"]) == {"95%", "1sigma", "2sigma", "3sigma"}
+    assert set(data["outputs"]) == {"release", "apogee"}
+    assert {"mean", "std", "quantiles"} <= set(data["outputs"]["apogee"]["altitude_m"])
     assert data["n"] == 4 and data["failed"] == 0
+    # the 95 % ellipse of the summary is the release output's own
+    release = data["outputs"]["release"]["position_m"]["ellipses"]["95%"]
+    assert release["area_km2"] == data["ellipse"]["area_km2"]
 
 
 @pytest.mark.parametrize(
@@ -78,11 +87,14 @@ def test_dispersion_json_has_the_documented_keys():
         (["dispersion", "--draws", "2"], r"--draws 2: need at least 3 draws"),
         (["optimize", "--draws", "9"], r"--draws 9: optimize needs an even number"),
         (["optimize", "--draws", "150"], r"--draws 150: gradients run in blocks of 100"),
-        (["dispersion", "--grad", "--misaligned", "1"], r"--grad is implemented for .*both"),
+        (["dispersion", "--outputs", "release,apogeee"], r"--outputs release,apogeee: allowed"),
+        (["dispersion", "--outputs", "apogee"], r"--outputs: the release output is needed"),
+        (["dispersion", "--cant3", "0.1"], r"--cant3: this rocket has 2 fin sets"),
+        (["fly", "--phi3", "0.1"], r"--phi3: this rocket has 2 stages"),
         (["optimize", "--max-spin1", "-1"], r"--max-spin1 -1: must be a finite number > 0"),
         (["optimize", "--iterations", "0"], r"--iterations 0: must be >= 1"),
-        (["optimize", "--start", "0.5"], r"--start: expected DEG,DEG .*got '0.5'"),
-        (["optimize", "--start", "abc,1"], r"--start: expected DEG,DEG .*got 'abc,1'"),
+        (["optimize", "--start", "0.5"], r"--start 0.5: this rocket has 2 fin sets"),
+        (["optimize", "--start", "abc,1"], r"--start: expected DEG,DEG,... .*got 'abc,1'"),
         (["optimize", "--start", "0.5,10"], r"--start 10: allowed range \[0, 9.95\] deg"),
         (["optimize", "--draws", "2"], r"--draws 2: optimize needs an even number >= 4"),
         (["reproduce", "--draws", "0"], r"--draws 0: need at least 3"),

@@ -13,7 +13,7 @@ import numpy as np
 from rocketjax import quaternion
 from rocketjax.dynamics import phase_mass_properties, vector_field
 from rocketjax.mission import PhaseSpec
-from rocketjax.paper import validation_mission
+from rocketjax.studies.paper.rocket import validation_mission
 
 
 def test_torque_free_coast_conserves_energy_and_momentum():

@@ -2,12 +2,15 @@
 
 import math
 
+import batch_helpers
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rocketjax import dispersion, sampling
+from rocketjax.montecarlo import statistics as dispersion
+from rocketjax.montecarlo.distributions import ThrustMisalignment
 
 
 def test_ellipse_matches_an_independent_numpy_computation():
@@ -68,25 +71,27 @@ def test_area_gradient_is_finite_and_scales():
 
 
 def test_sampling_is_reproducible_and_has_the_paper_distribution():
-    dist = sampling.paper_distribution()
-    draws = sampling.draw(jax.random.key(42), 20_000, dist)
-    again = sampling.draw(jax.random.key(42), 20_000, dist)
+    dist = batch_helpers.paper_misalignment()
+    draws = dist.standard(jax.random.key(42), 20_000)
+    again = dist.standard(jax.random.key(42), 20_000)
     np.testing.assert_array_equal(np.asarray(draws.normal), np.asarray(again.normal))
-    phi, theta = sampling.misalignment_angles(draws, dist)
+    phi, theta = dist.angles(draws)
     phi, theta = np.degrees(np.asarray(phi)), np.degrees(np.asarray(theta))
     # sample std of 2e4 normals: relative standard error 0.5 %; 2 % is 4 sigma
     np.testing.assert_allclose(phi.std(axis=0), 0.1, rtol=0.02)
     assert theta.min() >= 0.0 and theta.max() < 180.0
     np.testing.assert_allclose(theta.mean(axis=0), 90.0, atol=1.5)  # s.e. 0.37 deg
     assert abs(np.corrcoef(phi[:, 0], phi[:, 1])[0, 1]) < 0.03  # stages independent
-    only_first = sampling.misalignment_angles(draws, dist, stage_mask=[1.0, 0.0])[0]
+    only_first = eqx.tree_at(
+        lambda d: d.stage_mask, dist, jnp.array([1.0, 0.0]), is_leaf=lambda x: x is None
+    ).angles(draws)[0]
     assert np.all(np.asarray(only_first)[:, 1] == 0.0)
 
 
 def test_stratified_azimuths_are_evenly_spaced_per_group():
-    dist = sampling.MisalignmentDistribution(angle_std=[0.001, 0.001], stratified_azimuths=4)
-    draws = sampling.draw(jax.random.key(1), 12, dist)
-    _, theta = sampling.misalignment_angles(draws, dist)
+    dist = ThrustMisalignment(angle_std=[0.001, 0.001], stratified_azimuths=4)
+    draws = dist.standard(jax.random.key(1), 12)
+    _, theta = dist.angles(draws)
     theta = np.asarray(theta).reshape(3, 4, 2)
     spacing = np.diff(np.sort(theta, axis=1), axis=1)
     np.testing.assert_allclose(spacing, math.pi / 4, rtol=1e-12)
@@ -96,6 +101,8 @@ def test_stratified_azimuths_are_evenly_spaced_per_group():
 
 def test_bad_sampling_input():
     with pytest.raises(ValueError, match="angle_std"):
-        sampling.MisalignmentDistribution(angle_std=[-0.1])
+        ThrustMisalignment(angle_std=[-0.1])
     with pytest.raises(ValueError, match="num_draws = 1"):
-        sampling.draw(jax.random.key(0), 1, sampling.paper_distribution())
+        batch_helpers.paper_misalignment(antithetic_upper_stages=True).standard(
+            jax.random.key(0), 1
+        )

@@ -10,8 +10,9 @@ import pytest
 from conftest import synthetic_table
 
 import rocketjax as rj
-from rocketjax import paper, quaternion
+from rocketjax import quaternion
 from rocketjax.dynamics import axis_point, loads, phase_mass_properties, rigid_body_accelerations
+from rocketjax.studies.paper import rocket as paper
 
 DEG = math.pi / 180
 

@@ -7,13 +7,16 @@ the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with �
 ~0.001° (the stage-2 roll angle at ignition moves ~2π per 0.001°), so a 1e-3° step would
 average over the ripple instead of differentiating it."""
 
+import batch_helpers
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import rocketjax as rj
-from rocketjax import batch, gradients, paper, sampling
+from rocketjax.montecarlo import batch, gradients
+from rocketjax.studies.paper import rocket as paper
 
 pytestmark = pytest.mark.slow
 
@@ -28,16 +31,15 @@ OPTIONS = batch.BatchOptions(
 @pytest.fixture(scope="module")
 def setup():
     mission = paper.paper_mission()
-    distribution = sampling.paper_distribution()
-    draws = sampling.draw(jax.random.key(3), N_DRAWS, distribution)
+    distribution = batch_helpers.paper_misalignment()
+    uncertainty = rj.Uncertainty((rj.Source("misalignment", distribution),))
+    draws = uncertainty.sample(jax.random.key(3), N_DRAWS, mission)
 
     def area_km2(cant_deg):
-        return (
-            gradients.dispersion_statistics(
-                mission, jnp.radians(cant_deg), draws, distribution, OPTIONS
-            )["area"]
-            / 1e6
+        canted = eqx.tree_at(
+            lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(cant_deg))
         )
+        return gradients.dispersion_statistics(canted, uncertainty, draws, OPTIONS)["area"] / 1e6
 
     return mission, distribution, draws, jax.jit(area_km2), jax.jit(jax.grad(area_km2))
 
@@ -74,9 +76,12 @@ def test_area_scales_with_sigma_squared(setup):
     mission, distribution, draws, _, _ = setup
     cant = jnp.radians(jnp.array([0.5, 0.1]))
 
+    canted = eqx.tree_at(lambda m: m.rocket, mission, mission.rocket.with_cant(cant))
+
     def area(sigma_deg):
-        dist = sampling.MisalignmentDistribution(angle_std=jnp.radians(sigma_deg) * jnp.ones(2))
-        return gradients.dispersion_statistics(mission, cant, draws, dist, OPTIONS)["area"]
+        dist = rj.ThrustMisalignment(angle_std=jnp.radians(sigma_deg) * jnp.ones(2))
+        uncertainty = rj.Uncertainty((rj.Source("misalignment", dist),))
+        return gradients.dispersion_statistics(canted, uncertainty, draws, OPTIONS)["area"]
 
     sigma = 0.1
     value, derivative = jax.jit(jax.value_and_grad(area))(sigma)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import rocketjax as rj
-from rocketjax import paper
+from rocketjax.studies.paper import rocket as paper
 
 
 def _motor(**overrides):
@@ -154,7 +154,7 @@ def test_copies_with_new_cant_or_misalignment_are_checked():
 
 
 def test_run_batch_checks_its_arrays_before_compiling():
-    from rocketjax.batch import run_batch
+    from rocketjax.montecarlo.batch import run_batch
 
     mission = paper.paper_mission()
     zeros = np.zeros((2, 2))

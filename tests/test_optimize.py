@@ -1,12 +1,14 @@
 """``optimize_cant`` against the paper's grid and a fine local grid of the same objective."""
 
-import jax
+import batch_helpers
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from rocketjax import batch, optimize, paper, paper_results, sampling
-from rocketjax.dispersion import confidence_ellipse
+from rocketjax import optimize
+from rocketjax.montecarlo.statistics import confidence_ellipse
+from rocketjax.studies.paper import published as paper_results
+from rocketjax.studies.paper import rocket as paper
 
 pytestmark = pytest.mark.slow
 DRAWS = 16
@@ -15,10 +17,9 @@ LIMITS = (26.0, 26.0)
 
 def _grid_objective(mission, cells_deg):
     """Area (km²) and mean max spins of the optimiser's own objective on many cells at once."""
-    distribution = optimize.smooth_distribution()
-    draws = sampling.draw(jax.random.key(0), DRAWS, distribution)
-    phi, theta = sampling.misalignment_angles(draws, distribution)
-    out = batch.run_batch(
+    distribution = optimize.smooth_uncertainty().sources[0].distribution
+    phi, theta = batch_helpers.misalignment_angles(0, DRAWS, distribution)
+    out = batch_helpers.run_cants(
         mission, jnp.radians(jnp.asarray(cells_deg)), phi, theta, optimize.default_options(DRAWS)
     )
     area = np.array(

@@ -3,21 +3,26 @@
 
 import math
 
+import batch_helpers
 import jax.numpy as jnp
 import numpy as np
 import pytest
 
 import rocketjax as rj
-from rocketjax import batch, nominal, paper, paper_results
+from rocketjax import flight_summary
 from rocketjax.constants import STANDARD_GRAVITY
+from rocketjax.montecarlo import batch
+from rocketjax.studies.paper import published as paper_results
+from rocketjax.studies.paper import rocket as paper
+from rocketjax.studies.paper import study
 
 
 @pytest.fixture(scope="module")
 def nominal_flight():
-    mission = nominal.paper_flight_mission()
-    flight = nominal.fly(mission)
+    mission = study.paper_flight_mission()
+    flight = flight_summary.fly(mission)
     flight.check()
-    return mission, flight, nominal.summarise(mission, flight)
+    return mission, flight, flight_summary.summarise(mission, flight)
 
 
 def _event(summary, name):
@@ -73,10 +78,10 @@ def spin_grid():
     options = batch.BatchOptions(
         solver=rj.SolverOptions(rtol=1e-8, atol=1e-8, max_steps=100_000),
         block_size=1,
-        spin_samples=561,
+        burn_samples=561,
         progress=False,
     )
-    out = batch.run_batch(mission, cants, zeros, zeros, options)
+    out = batch_helpers.run_cants(mission, cants, zeros, zeros, options)
     assert bool(out.success.all())
     return np.asarray(out.max_spin[:, 0, :]).reshape(len(grid), len(grid), 2)
 

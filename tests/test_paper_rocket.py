@@ -2,8 +2,8 @@
 
 import numpy as np
 
-from rocketjax import paper
 from rocketjax.constants import STANDARD_GRAVITY
+from rocketjax.studies.paper import rocket as paper
 
 
 def test_table1_masses_and_isp():

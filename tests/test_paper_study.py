@@ -7,9 +7,12 @@ import math
 import numpy as np
 import pytest
 
-from rocketjax import nominal, paper, paper_results
-from rocketjax.report import FIN_SCALES, fin_study_tables
-from rocketjax.study import run_dispersion
+from rocketjax import flight_summary
+from rocketjax.studies.paper import published as paper_results
+from rocketjax.studies.paper import rocket as paper
+from rocketjax.studies.paper import study
+from rocketjax.studies.paper.report import FIN_SCALES, fin_study_tables
+from rocketjax.studies.paper.study import run_cant_dispersion as run_dispersion
 
 pytestmark = pytest.mark.slow
 GRID = list(paper_results.CANT_GRID_DEG)
@@ -91,14 +94,14 @@ def single_case():
     case = paper_results.SINGLE_CASE
     out = {}
     for label, cant in [("non-spinning", 0.0), ("spinning", 0.5)]:
-        mission = nominal.paper_flight_mission(
+        mission = study.paper_flight_mission(
             cant, cant, case["phi1_deg"], case["theta1_deg"], case["phi2_deg"], case["theta2_deg"]
         )
-        flight = nominal.fly(mission)
+        flight = flight_summary.fly(mission)
         flight.check()
         out[label] = (
             abs(float(flight.position_G[-1, 1])) / 1e3,
-            abs(math.degrees(float(nominal.velocity_deflection(flight)[-1]))),
+            abs(math.degrees(float(flight_summary.velocity_deflection(flight)[-1]))),
         )
     print("single case (lateral km, velocity deflection deg):", out)
     return out

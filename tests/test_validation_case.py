@@ -12,7 +12,7 @@ import pytest
 from scipy.integrate import solve_ivp
 
 import rocketjax as rj
-from rocketjax import paper
+from rocketjax.studies.paper import rocket as paper
 
 G0, RADIUS = 9.80665, 6_356_766.0
 TS = np.linspace(0.0, 2.0, 201)

@@ -13,7 +13,11 @@ Outputs (``name``: values, SI units):
 * ``Apogee()`` — ``apogee``: ``time_s``, ``altitude_m``, ``position_m`` (3): the highest sample
   over the flight, refined by the parabola through it and its neighbours.
 * ``MaxDynamicPressure()`` — ``max_q``: ``pa``, ``time_s``.
-* ``MaxAngleOfAttack()`` — ``max_alpha``: ``rad``, ``time_s`` (total angle of attack).
+* ``MaxAngleOfAttack()`` — ``max_alpha``: ``rad``, ``time_s``: the total angle of attack, over
+  the samples where the speed is at least ``MIN_SPEED_FOR_ALPHA`` (10 m/s: leaving the pad from
+  rest the angle is undefined, and it is not a load while the dynamic pressure is ~0).
+* ``Apogee`` also gives ``reached`` (1 where the highest sample lies inside the flight, 0 where
+  it is the last sample: the rocket was still climbing when the timeline ended).
 
 The extremes are taken over the samples (``BatchOptions.burn_samples`` per burn and
 ``coast_samples`` per coast, both ends included), so they are exact at the sample times and
@@ -132,6 +136,7 @@ class Apogee(AbstractOutput):
         x = lagrange(pick(xs, before), pick(xs, index), pick(xs, after))
         y = lagrange(pick(ys, before), pick(ys, index), pick(ys, after))
         return {
+            "reached": jnp.where(index < n - 1, 1.0, 0.0),
             "time_s": t_star,
             "altitude_m": altitude,
             "position_m": jnp.stack([x, y, -altitude], axis=-1),
@@ -149,15 +154,23 @@ class MaxDynamicPressure(AbstractOutput):
         return {"pa": take(values), "time_s": take(times)}
 
 
+#: Samples slower than this (m/s) are left out of the max angle of attack.
+MIN_SPEED_FOR_ALPHA = 10.0
+
+
 class MaxAngleOfAttack(AbstractOutput):
     name: str = eqx.field(static=True, init=False, default="max_alpha")
 
     def fields(self, spec):
-        return ("t", "alpha")
+        return ("t", "speed", "alpha")
 
     def evaluate(self, specs, records, samples, shared, varying):
-        values, times, _, take = _argmax_with_time(samples, "alpha")
-        return {"rad": take(values), "time_s": take(times)}
+        alpha = _all_samples(samples, "alpha")
+        alpha = jnp.where(_all_samples(samples, "speed") >= MIN_SPEED_FOR_ALPHA, alpha, -1.0)
+        times = _all_samples(samples, "t")
+        index = jnp.argmax(alpha, axis=0)
+        take = lambda a: jnp.take_along_axis(a, index[None], axis=0)[0]
+        return {"rad": take(alpha), "time_s": take(times)}
 
 
 #: Outputs by name (the CLI's ``--outputs`` and rocket files).

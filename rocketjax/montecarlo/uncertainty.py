@@ -230,3 +230,36 @@ class Uncertainty(eqx.Module):
                 )
             out.append(source)
         return Uncertainty(tuple(out))
+
+
+def default_misalignment(num_stages: int, std_deg: float = 0.1) -> Uncertainty:
+    """Thrust misalignment of every stage, φ ~ N(0, ``std_deg``²), θ ~ U(0°, 180°): the default
+    uncertainty of the CLI's dispersion commands when a rocket file gives none."""
+    import math
+
+    distribution = ThrustMisalignment(angle_std=[math.radians(std_deg)] * num_stages)
+    return Uncertainty((Source(MISALIGNMENT, distribution),))
+
+
+def from_specs(specs) -> Uncertainty:
+    """An ``Uncertainty`` from a rocket file's parsed ``[[uncertainty]]`` entries (dicts with
+    ``name``, ``path``, ``distribution`` and the distribution's parameters in SI units)."""
+    from .distributions import Normal, TruncatedNormal, Uniform
+
+    kinds = {"normal": Normal, "truncated_normal": TruncatedNormal, "uniform": Uniform}
+    sources = []
+    for spec in specs:
+        spec = dict(spec)
+        name, kind = spec.pop("name"), spec.pop("distribution")
+        path = spec.pop("path", None)
+        if kind == MISALIGNMENT:
+            spec.pop("relative", None)
+            sources.append(Source(name, ThrustMisalignment(**spec)))
+        elif kind in kinds:
+            sources.append(Source(name, kinds[kind](**spec), path))
+        else:
+            raise ValueError(
+                f"uncertainty {name!r}: distribution {kind!r}; allowed: "
+                f"{', '.join([*kinds, MISALIGNMENT])}"
+            )
+    return Uncertainty(tuple(sources))

@@ -30,12 +30,12 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
-from .constants import STANDARD_GRAVITY
-from .geometry import Cylinder, FinSet, NoseCone, Transition
-from .mass import MassProperties, combine
-from .mission import ExternalLoad, Launch, Mission, Timeline
-from .motor import SolidMotor
-from .rocket import Rocket, Stage
+from ...constants import STANDARD_GRAVITY
+from ...geometry import Cylinder, FinSet, NoseCone, Transition
+from ...mass import MassProperties, combine
+from ...mission import ExternalLoad, Launch, Mission, Timeline
+from ...motor import SolidMotor
+from ...rocket import Rocket, Stage
 
 STAGE1_THRUST = 19_300.0
 STAGE2_THRUST = 5_950.0
@@ -218,7 +218,7 @@ def paper_aero():
     ``python -m rocketjax_panel build-paper`` (see ``rocketjax/data``)."""
     from importlib import resources
 
-    from .aero import load_aero_table
+    from ...aero import load_aero_table
 
     data = resources.files("rocketjax") / "data"
     return tuple(

@@ -1,12 +1,10 @@
-"""A single flight of the paper rocket and its summary (what ``rocketjax fly`` prints)."""
-
-import math
+"""A single flight and its summary (what ``rocketjax fly`` prints): events, release point,
+max spin per burn, solver status; velocity and body-axis deflections."""
 
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from . import paper
 from .flight import Flight, SolverOptions, simulate
 from .mission import Mission
 
@@ -22,21 +20,6 @@ def flight_times(mission: Mission):
         step = 0.01 if phase.motor_state == "burning" else 0.1
         pieces.append(np.linspace(t0, t1, max(2, int(round((t1 - t0) / step)) + 1)))
     return np.unique(np.concatenate(pieces))
-
-
-def paper_flight_mission(
-    cant1_deg=0.0,
-    cant2_deg=0.0,
-    phi1_deg=0.0,
-    theta1_deg=0.0,
-    phi2_deg=0.0,
-    theta2_deg=0.0,
-    aero="paper",
-) -> Mission:
-    rocket = paper.paper_rocket(math.radians(cant1_deg), math.radians(cant2_deg))
-    rocket = rocket.with_misalignment(0, math.radians(phi1_deg), math.radians(theta1_deg))
-    rocket = rocket.with_misalignment(1, math.radians(phi2_deg), math.radians(theta2_deg))
-    return paper.paper_mission(rocket, aero)
 
 
 def fly(mission: Mission, options: SolverOptions | None = None, ts=None) -> Flight:

@@ -2,7 +2,7 @@
 
 Writes ``report.md``, ``results.json`` and PNG figures to the output folder:
 Tables 2-5 (ours, the paper's, ratio, cell by cell); Figs. 15 and 18 (release points and 95 %
-ellipses); the single case of Figs. 19-24; the fin-size study of Sect. 3.2.4 (Fig. 26); the static
+ellipses); Figs. 16-17 (normalised area against δ1, δ2 and the burn-1 spin); the single case of Figs. 19-24; the fin-size study of Sect. 3.2.4 (Fig. 26); the static
 margins of Sect. 2.2; and a list of targets with pass/fail.
 """
 
@@ -14,10 +14,12 @@ from pathlib import Path
 
 import numpy as np
 
-from . import nominal, paper, paper_results
-from .aero import load_aero_table
-from .batch import BatchOptions
-from .study import run_dispersion
+from ... import flight_summary
+from ...aero import load_aero_table
+from ...montecarlo.batch import BatchOptions
+from . import published as paper_results
+from . import rocket as paper
+from .study import paper_flight_mission, run_cant_dispersion
 
 FIN_SCALES = {"small": 0.75, "original": 1.0, "large": 1.25}
 
@@ -31,7 +33,7 @@ def fin_study_tables(scale):
     shipped = resources.files("rocketjax") / "data" / name
     full = load_aero_table(shipped) if shipped.is_file() else None
     if full is None:
-        from .aerogeometry import build_aero_table
+        from ...aerogeometry import build_aero_table
 
         rocket = paper.paper_rocket(stage1_fin_scale=scale)
         full = build_aero_table(rocket, 0, 2.65)
@@ -112,7 +114,7 @@ def _single_case(out: Path):
         ("non-spinning", 0.0, True),
         ("spinning (δ1 = δ2 = 0.5°)", 0.5, True),
     ]:
-        mission = nominal.paper_flight_mission(
+        mission = paper_flight_mission(
             cant,
             cant,
             case["phi1_deg"] if misaligned else 0.0,
@@ -120,10 +122,10 @@ def _single_case(out: Path):
             case["phi2_deg"] if misaligned else 0.0,
             case["theta2_deg"],
         )
-        flight = nominal.fly(mission)
+        flight = flight_summary.fly(mission)
         flight.check()
         flights[label] = flight
-    from .plots import plot_single_case
+    from .figures import plot_single_case
 
     plot_single_case(flights, out / "fig19_24_single_case.png")
     summary = {}
@@ -131,10 +133,10 @@ def _single_case(out: Path):
         summary[label] = {
             "lateral_deflection_km": float(flight.position_G[-1, 1]) / 1e3,
             "velocity_deflection_deg": math.degrees(
-                float(nominal.velocity_deflection(flight)[-1])
+                float(flight_summary.velocity_deflection(flight)[-1])
             ),
             "body_axis_deflection_deg": math.degrees(
-                float(nominal.body_axis_deflection(flight)[-1])
+                float(flight_summary.body_axis_deflection(flight)[-1])
             ),
             "release_altitude_km": float(flight.altitude[-1]) / 1e3,
         }
@@ -153,12 +155,13 @@ def reproduce(
     index = [int(round(g * 10)) for g in grid]
     options = BatchOptions(progress=False) if options is None else options
     mission = paper.paper_mission()
-    from .plots import plot_fin_study, plot_release_points
+    from ...plots import plot_release_points
+    from .figures import plot_fin_study
 
     log(f"cant grid {len(grid)}x{len(grid)} x {draws} draws in one batched call ...")
     t0 = time.perf_counter()
     cants = [[a, b] for a in grid for b in grid]
-    grid_outputs, cells = run_dispersion(mission, cants, draws, seed, options=options)
+    grid_outputs, cells = run_cant_dispersion(mission, cants, draws, seed, options=options)
     grid_time = time.perf_counter() - t0
     tables = _grid_tables(cells, grid)
 
@@ -166,7 +169,7 @@ def reproduce(
     decomposition = {"both": (grid_outputs, 0)}
     decomposition_stats = {"both": cells[0]}
     for stages in ("1", "2"):
-        outputs, stats = run_dispersion(
+        outputs, stats = run_cant_dispersion(
             mission, [[0.0, 0.0]], draws, seed, stages, options=options
         )
         decomposition[f"stage {stages} only"] = (outputs, 0)
@@ -199,7 +202,7 @@ def reproduce(
         fin_mission = paper.paper_mission(
             paper.paper_rocket(stage1_fin_scale=scale), fin_study_tables(scale)
         )
-        outputs, stats = run_dispersion(
+        outputs, stats = run_cant_dispersion(
             fin_mission, [[d, 0.0] for d in fin_grid], draws, seed, options=options
         )
         del outputs
@@ -210,6 +213,19 @@ def reproduce(
             "max_spin_burn1_rad_s": [s["max_spin_rad_s"]["burn1"] for s in stats],
         }
     plot_fin_study(fin_study, out / "fig26_fin_size.png")
+
+    if len(grid) > 1:
+        from .figures import plot_normalised_area
+
+        published = {
+            "normalised_area": paper_results.by_cant(paper_results.TABLE4_NORMALISED_AREA)[
+                np.ix_(index, index)
+            ],
+            "spin1": paper_results.by_cant(paper_results.TABLE2_MAX_SPIN_BURN1)[
+                np.ix_(index, index)
+            ],
+        }
+        plot_normalised_area(tables, grid, published, out / "fig16_17_normalised_area.png")
 
     margins = static_margins()
     targets = _targets(tables, grid, decomposition_stats, single, fin_study, margins, cells)
@@ -427,6 +443,8 @@ def _markdown(results, tables, grid, index):
         "## Figures",
         "",
         "![Fig. 15](fig15_decomposition.png)",
+        "",
+        "![Figs. 16-17](fig16_17_normalised_area.png)",
         "",
         "![Fig. 18](fig18_spinning.png)",
         "",

@@ -1,0 +1,144 @@
+"""Dispersion studies on any mission: draws x design cells -> per-cell summaries, and the
+error budget (the area with each uncertainty source alone and with all together)."""
+
+import math
+
+import jax
+import numpy as np
+
+from .batch import DEFAULT_OUTPUTS, BatchOptions, BatchResults, run_batch
+from .statistics import (
+    confidence_ellipse,
+    quantiles,
+    sigma_probability,
+    weighted_mean,
+    weighted_std,
+)
+from .uncertainty import Assignments, Uncertainty
+
+#: Quantiles reported for every scalar output value.
+QUANTILES = (0.05, 0.5, 0.95)
+
+
+def sample(mission, uncertainty: Uncertainty, num_draws: int, seed: int = 0):
+    """(standardised draws, ``Assignments``) of ``num_draws`` flights from ``seed``."""
+    standard = uncertainty.sample(jax.random.key(seed), num_draws, mission)
+    return standard, uncertainty.assign(mission, standard)
+
+
+def run_dispersion(
+    mission,
+    uncertainty: Uncertainty,
+    num_draws: int = 100,
+    seed: int = 0,
+    cells: Assignments | None = None,
+    outputs=DEFAULT_OUTPUTS,
+    options: BatchOptions | None = None,
+):
+    """Fly ``num_draws`` draws of ``uncertainty`` for every cell in one batched call.
+    Returns ``(results, per-cell summaries)`` (see :func:`cell_summaries`)."""
+    _, draws = sample(mission, uncertainty, num_draws, seed)
+    results = run_batch(mission, draws, cells, options, outputs)
+    return results, cell_summaries(results)
+
+
+def ellipse_summary(points, success, probability=0.95) -> dict:
+    """Ellipse of ``points`` (n, 2) over the successful members, as JSON-ready numbers."""
+    ellipse = confidence_ellipse(np.asarray(points), np.asarray(success, dtype=float), probability)
+    return {
+        "area_km2": float(ellipse.area) / 1e6,
+        "center_m": np.asarray(ellipse.centre).tolist(),
+        "semi_axes_m": np.asarray(ellipse.semi_axes).tolist(),
+        "angle_deg": math.degrees(float(ellipse.angle)),
+        "probability": probability,
+    }
+
+
+def ellipses(points, success) -> dict:
+    """The 95 % and the 1/2/3σ ellipses of ``points``."""
+    out = {"95%": ellipse_summary(points, success)}
+    for n in (1, 2, 3):
+        out[f"{n}sigma"] = ellipse_summary(points, success, sigma_probability(n))
+    return out
+
+
+def value_summary(values, success) -> dict:
+    """Mean, standard deviation and quantiles over the successful members (per component)."""
+    weights = np.asarray(success, dtype=float)
+    if weights.sum() < 2:
+        return {"mean": None, "std": None, "quantiles": None}
+    values = np.asarray(values)
+    q = np.asarray(quantiles(values, weights, QUANTILES))
+    return {
+        "mean": np.asarray(weighted_mean(values, weights)).tolist(),
+        "std": np.asarray(weighted_std(values, weights)).tolist(),
+        "quantiles": {f"{p:g}": q[i].tolist() for i, p in enumerate(QUANTILES)},
+    }
+
+
+def cell_summaries(results: BatchResults) -> list[dict]:
+    """Per-cell summary (the ``dispersion`` JSON): ``n``, ``failed``, the release ``ellipse``
+    (95 %) and ``ellipses`` (95 %, 1/2/3σ), ``release_mean_altitude_m``, ``max_spin_rad_s`` per
+    burn (means), and ``outputs``: for every output and value, mean / std / quantiles (and for
+    positions the ellipses of their horizontal components)."""
+    cells = []
+    for c in range(results.success.shape[0]):
+        success = np.asarray(results.success[c])
+        values = jax.tree.map(lambda x, c=c: np.asarray(x[c]), results.values)
+        cell = {"n": int(success.size), "failed": int((~success).sum())}
+        outputs = {}
+        for name, entries in values.items():
+            outputs[name] = {}
+            for key, value in entries.items():
+                summary = value_summary(value, success)
+                if key == "position_m" and success.sum() >= 3:
+                    summary["ellipses"] = ellipses(value[:, :2], success)
+                outputs[name][key] = summary
+        if "release" in values:
+            release = values["release"]["position_m"]
+            cell["ellipse"] = ellipse_summary(release[:, :2], success)
+            cell["ellipses"] = ellipses(release[:, :2], success)
+            altitude = -release[success, 2]
+            cell["release_mean_altitude_m"] = float(altitude.mean()) if altitude.size else None
+        if "max_spin" in values:
+            spin = values["max_spin"]["rad_s"][success]
+            cell["max_spin_rad_s"] = {
+                f"burn{k + 1}": float(spin[:, k].mean()) if spin.size else None
+                for k in range(spin.shape[-1])
+            }
+        cell["outputs"] = outputs
+        cells.append(cell)
+    return cells
+
+
+def error_budget(
+    mission,
+    uncertainty: Uncertainty,
+    num_draws: int = 100,
+    seed: int = 0,
+    outputs=DEFAULT_OUTPUTS,
+    options: BatchOptions | None = None,
+):
+    """The release ellipse with each source alone and with all together, from one batched call
+    (the variants are stacked along the draw axis; every variant keeps the same draws of each
+    source: common random numbers). Returns ``{"all": summary, source name: summary, ...}`` with
+    the ellipse summaries of :func:`ellipse_summary`."""
+    variants = [("all", uncertainty)] + [(n, uncertainty.only(n)) for n in uncertainty.names]
+    standard = uncertainty.sample(jax.random.key(seed), num_draws, mission)
+    assigned = [u.assign(mission, standard) for _, u in variants]
+    paths = assigned[0].paths
+    stacked = Assignments(
+        paths,
+        tuple(
+            np.concatenate([np.asarray(a.values[i]) for a in assigned]) for i in range(len(paths))
+        ),
+    )
+    results = run_batch(mission, stacked, None, options, outputs)
+    release = np.asarray(results.release_position[0])
+    success = np.asarray(results.success[0])
+    budget = {}
+    for i, (name, _) in enumerate(variants):
+        part = slice(i * num_draws, (i + 1) * num_draws)
+        budget[name] = ellipse_summary(release[part, :2], success[part])
+        budget[name]["failed"] = int((~success[part]).sum())
+    return budget

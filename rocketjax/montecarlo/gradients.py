@@ -1,0 +1,83 @@
+"""Differentiable dispersion statistics: the 95 % ellipse area (and other batch scalars) as a
+pure function of any mission leaf and any distribution parameter, for ``jax.grad``.
+
+The standardised draws are held fixed (common random numbers: ``Uncertainty.sample``), the
+blocks of ``batch.solve_block`` run one after another under ``lax.map`` on one device (reverse
+mode through ``shard_map`` is not supported by diffrax/equinox here), and each solve uses
+diffrax's ``RecursiveCheckpointAdjoint``, whose memory is a fixed number of checkpoints per phase
+(equinox's default ~sqrt(2 max_steps): 316 for 50,000 steps), not the number of steps taken.
+
+The derivative is that of the discretised statistic actually computed — ripple included: with a
+finite set of draws the area oscillates with cant (the roll angle accumulated by burnout rotates
+each draw's deflection), and ``jax.grad`` returns the slope of that ripple. Use a smooth
+objective (stratified azimuths, antithetic upper stages: ``ThrustMisalignment``) for
+optimisation.
+"""
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+
+from .batch import DEFAULT_OUTPUTS, BatchOptions, block_layout, solve_block
+from .statistics import confidence_ellipse, weighted_mean
+from .uncertainty import Assignments, Uncertainty, split
+
+
+def cell_values(mission, draws: Assignments, options: BatchOptions, outputs=DEFAULT_OUTPUTS):
+    """Outputs ``values`` (dict, leading axis N) and ``success`` (N,) of the draws of one cell
+    (the mission as given), as a differentiable function. N must be a multiple of
+    ``options.block_size`` or smaller."""
+    n = draws.size
+    block, blocks, _ = block_layout(n, options.block_size)
+    if n % block:
+        raise ValueError(f"{n} draws is not a multiple of block_size {block}")
+    shared, (part,) = split(mission, draws)
+    part = jax.tree.map(lambda x: x.reshape((blocks, block) + x.shape[1:]), part)
+    values, success, _ = jax.lax.map(
+        lambda p: solve_block(shared, None, p, block, options, tuple(outputs)), part
+    )
+    flat = lambda x: x.reshape((n,) + x.shape[2:])
+    return jax.tree.map(flat, values), flat(success)
+
+
+def dispersion_statistics(
+    mission, uncertainty: Uncertainty, standard, options: BatchOptions, outputs=DEFAULT_OUTPUTS
+):
+    """Dict of scalars: ``area`` (m², 95 % ellipse of the release points), ``mean_altitude``
+    (m), ``mean_max_spin`` (rad/s, per stage, if ``MaxSpin`` is an output), ``failed`` (count).
+    Differentiable in ``mission`` and ``uncertainty`` (its distributions' parameters)."""
+    draws = uncertainty.assign(mission, standard)
+    values, success = cell_values(mission, draws, options, outputs)
+    weights = success.astype(float)
+    release = values["release"]["position_m"]
+    out = {
+        "area": confidence_ellipse(release[:, :2], weights).area,
+        "mean_altitude": weighted_mean(-release[:, 2], weights),
+        "failed": jnp.sum(1 - weights),
+    }
+    if "max_spin" in values:
+        out["mean_max_spin"] = weighted_mean(values["max_spin"]["rad_s"], weights)
+    return out
+
+
+def _area_km2(cant_deg, mission, uncertainty, standard, options):
+    mission = eqx.tree_at(
+        lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(cant_deg))
+    )
+    stats = dispersion_statistics(mission, uncertainty, standard, options)
+    return stats["area"] / 1e6, stats
+
+
+# One module-level compiled function, with everything passed as arguments (nothing closed over):
+# callers with the same shapes and options share one compile (the reverse pass takes ~50 s to
+# compile on 2 cores), e.g. a notebook's gradient check and `optimize_cant` after it.
+_area_value_and_grad = eqx.filter_jit(jax.value_and_grad(_area_km2, has_aux=True))
+
+
+def area_and_gradient_per_degree(mission, cant_deg, uncertainty, standard, options):
+    """Ellipse area (km²), its gradient with respect to the fin cants (km² per degree, one entry
+    per fin set), and the statistics dict of :func:`dispersion_statistics`."""
+    (area, stats), grad = _area_value_and_grad(
+        jnp.asarray(cant_deg, dtype=float), mission, uncertainty, standard, options
+    )
+    return area, grad, stats

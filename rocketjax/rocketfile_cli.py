@@ -1,0 +1,29 @@
+"""The CLI's ``--rocket FILE``: load a rocket file (default: the shipped paper rocket) or stop
+with exit status 2 and the file's error before any work."""
+
+from importlib import resources
+
+
+def default_rocket_file():
+    """The shipped paper rocket file (package data)."""
+    return resources.files("rocketjax") / "data" / "rockets" / "paper.toml"
+
+
+def load_for_cli(args):
+    """``(mission, uncertainty specs, description)`` of ``args.rocket``."""
+    try:
+        from .io.rocketfile import RocketFileError, load_rocket_file
+    except ImportError:  # rocket files not merged yet: the paper rocket
+        from .studies.paper.rocket import paper_mission
+
+        return paper_mission(), [], {"name": "paper rocket", "path": None, "sha256": None}
+    path = args.rocket if args.rocket is not None else default_rocket_file()
+    try:
+        loaded = load_rocket_file(path)
+    except (RocketFileError, OSError) as error:
+        args.subparser.error(f"--rocket {path}: {error}")
+    return (
+        loaded.mission,
+        loaded.uncertainty,
+        {"name": loaded.name, "path": str(path), "sha256": loaded.sha256},
+    )
