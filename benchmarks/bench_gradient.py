@@ -6,7 +6,8 @@ the forward batched call: time and peak memory, each measured in a fresh process
     python benchmarks/bench_gradient.py --variants   # and the variants below
 
 Each of forward / gradient runs with the default spin sampling (141 dense samples per burn, as
-the sweep tables need) and with ``spin_samples=0`` (release points only: all the area needs).
+the sweep tables need) and with ``spin_samples=0`` (the release output only, no max-spin
+output: all the area needs).
 Memory is given twice: the process's peak RSS (which includes the compiler's own peak) and
 XLA's buffer plan of the compiled call (``memory_analysis().temp_size_in_bytes``: the run-time
 buffers of the computation itself).
@@ -37,15 +38,19 @@ VARIANTS = (
 
 
 def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
+    import equinox as eqx
     import jax
     import jax.numpy as jnp
 
     import rocketjax as rj
-    from rocketjax import batch, gradients, paper, sampling
+    from rocketjax.montecarlo import batch, gradients
+    from rocketjax.montecarlo.uncertainty import default_misalignment
+    from rocketjax.studies.paper import rocket as paper
 
     mission = paper.paper_mission()
-    distribution = sampling.paper_distribution()
-    sample = sampling.draw(jax.random.key(0), draws, distribution)
+    uncertainty = default_misalignment(2)
+    sample = uncertainty.sample(jax.random.key(0), draws, mission)
+    outputs = (rj.Release(), rj.MaxSpin()) if spin_samples else (rj.Release(),)
     options = batch.BatchOptions(
         solver=rj.SolverOptions(
             rtol=rtol,
@@ -55,14 +60,17 @@ def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
             forward_mode=mode == "jacfwd",
         ),
         block_size=draws,
-        spin_samples=spin_samples,
+        burn_samples=max(spin_samples, 2),
         progress=False,
     )
 
     def area(cant_deg):
-        return gradients.dispersion_statistics(
-            mission, jnp.radians(cant_deg), sample, distribution, options
-        )["area"]
+        canted = eqx.tree_at(
+            lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(cant_deg))
+        )
+        return gradients.dispersion_statistics(canted, uncertainty, sample, options, outputs)[
+            "area"
+        ]
 
     derivative = {"forward": None, "gradient": jax.grad, "jacfwd": jax.jacfwd}[mode]
     fn = jax.jit(area if derivative is None else derivative(area))

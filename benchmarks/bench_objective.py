@@ -10,20 +10,24 @@ calls each; the gradients must agree to 1e-9 of their size.
 import json
 import time
 
+import equinox as eqx
 import jax
 import jax.numpy as jnp
 import numpy as np
 
-from rocketjax import gradients, optimize, paper, sampling
+from rocketjax import optimize
+from rocketjax.montecarlo import gradients
+from rocketjax.studies.paper import rocket as paper
 
 
-def closure_objective(mission, draws, distribution, options):
-    """The form before session 4: a fresh ``jax.jit`` closing over everything."""
+def closure_objective(mission, draws, uncertainty, options):
+    """The per-call form: a fresh ``jax.jit`` closing over everything."""
 
     def area_km2(cant_deg):
-        stats = gradients.dispersion_statistics(
-            mission, jnp.radians(cant_deg), draws, distribution, options
+        canted = eqx.tree_at(
+            lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(cant_deg))
         )
+        stats = gradients.dispersion_statistics(canted, uncertainty, draws, options)
         return stats["area"] / 1e6, stats
 
     value_and_grad = jax.jit(jax.value_and_grad(area_km2, has_aux=True))
@@ -52,17 +56,17 @@ def measure(name, objective, cant):
 
 def main(num_draws=100):
     mission = paper.paper_mission()
-    distribution = optimize.smooth_distribution()
-    draws = sampling.draw(jax.random.key(0), num_draws, distribution)
+    uncertainty = optimize.smooth_uncertainty()
+    draws = uncertainty.sample(jax.random.key(0), num_draws, mission)
     options = optimize.default_options(num_draws)
     cant = jnp.array([0.5, 0.2])
     shared = measure(
         "shared (make_objective)",
-        optimize.make_objective(mission, draws, distribution, options),
+        optimize.make_objective(mission, uncertainty, draws, options),
         cant,
     )
     closure = measure(
-        "closure jax.jit", closure_objective(mission, draws, distribution, options), cant
+        "closure jax.jit", closure_objective(mission, draws, uncertainty, options), cant
     )
     # the compiled programs differ (constants folded vs inputs), so rounding differs: agree to
     # 1e-9 of the gradient's size (|grad| ~ 70 km²/deg), not per component (one is ~0.25)

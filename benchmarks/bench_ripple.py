@@ -16,11 +16,14 @@ import jax
 
 jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
 
-import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 
 import rocketjax as rj  # noqa: E402
-from rocketjax import batch, dispersion, optimize, paper, sampling  # noqa: E402
+from rocketjax import optimize  # noqa: E402
+from rocketjax.montecarlo import batch  # noqa: E402
+from rocketjax.montecarlo import statistics as dispersion  # noqa: E402
+from rocketjax.montecarlo.uncertainty import default_misalignment  # noqa: E402
+from rocketjax.studies.paper import rocket as paper  # noqa: E402
 
 OPTIONS = batch.BatchOptions(
     solver=rj.SolverOptions(rtol=1e-7, atol=1e-7, max_steps=100_000), progress=False
@@ -28,12 +31,16 @@ OPTIONS = batch.BatchOptions(
 
 
 def scan(mission, distribution, draws, axis, centre, step, count=21, seed=0):
-    sample = sampling.draw(jax.random.key(seed), draws, distribution)
-    phi, theta = sampling.misalignment_angles(sample, distribution)
+    phi, theta = distribution.angles(distribution.standard(jax.random.key(seed), draws))
     offsets = (np.arange(count) - count // 2) * step
     cells = np.tile(np.asarray(centre, dtype=float), (count, 1))
     cells[:, axis] += offsets
-    out = batch.run_batch(mission, jnp.radians(jnp.asarray(cells)), phi, theta, OPTIONS)
+    out = batch.run_batch(
+        mission,
+        batch.misalignment_draws(mission, phi, theta),
+        batch.cant_grid(mission, np.radians(cells)),
+        OPTIONS,
+    )
     area = (
         np.array(
             [
@@ -57,8 +64,10 @@ def scan(mission, distribution, draws, axis, centre, step, count=21, seed=0):
 def main():
     mission = paper.paper_mission()
     schemes = {
-        "random": lambda: sampling.paper_distribution(),
-        "stratified K=4 + antithetic": lambda: optimize.smooth_distribution(),
+        "random": lambda: default_misalignment(2).sources[0].distribution,
+        "stratified K=4 + antithetic": lambda: (
+            optimize.smooth_uncertainty().sources[0].distribution
+        ),
     }
     for centre in ([0.5, 0.1], [0.2, 0.05]):
         for name, make in schemes.items():

@@ -1,11 +1,12 @@
 """Anatomy of the reverse-mode cost: one right-hand side and one Tsit5 step, forward and VJP.
 
-The block of 100 draws at (δ1, δ2) = (0.5°, 0.1°) is integrated to 3 s into the first burn,
+The block of 100 draws at (δ1, δ2) = (0.5°, 0.1°) is integrated to 2.52 s into the first burn
+(τ = 0.9 of the burn in the phase loop's normalised time),
 then each variant runs 200 times inside one ``lax.scan`` (time advanced every iteration, so no
 time-dependent term is hoisted out of the loop) and the median per-iteration time of 5 runs is
 printed, in µs:
 
-* ``rhs_forward``: the block right-hand side (``batch._block_field``);
+* ``rhs_forward``: the block right-hand side (``phases._block_field``);
 * ``rhs_vjp``: its value and VJP (``jax.vjp``, one cotangent);
 * ``rhs_jvp2``: its value and two tangents (``jax.vmap`` of ``jax.jvp``), what forward-mode
   sensitivities of (δ1, δ2) cost;
@@ -34,28 +35,33 @@ REPEATS = 200
 
 def run():
     import diffrax
+    import equinox as eqx
     import jax
     import jax.numpy as jnp
     import numpy as np
-    from rocketjax.batch import _block_field, _with_cant
 
     import rocketjax as rj  # noqa: F401  (enables float64)
-    from rocketjax import paper, sampling
     from rocketjax.dynamics import initial_state
+    from rocketjax.montecarlo.uncertainty import default_misalignment, split
+    from rocketjax.phases import _block_field as phase_field
+    from rocketjax.phases import member_mission
+    from rocketjax.studies.paper import rocket as paper
 
     mission = paper.paper_mission()
-    distribution = sampling.paper_distribution()
-    draws = sampling.draw(jax.random.key(0), 100, distribution)
-    phi, theta = sampling.misalignment_angles(draws, distribution)
-    mission = _with_cant(mission, jnp.radians(jnp.array([0.5, 0.1])))
-    phase = mission.phases()[0]
-    args = (mission, phase, phi, theta)
-    y0 = jnp.broadcast_to(initial_state(mission), (phi.shape[0], 13))
-    t_start = phase.t0 + 3.0
+    mission = eqx.tree_at(
+        lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(jnp.array([0.5, 0.1])))
+    )
+    uncertainty = default_misalignment(2)
+    draws = uncertainty.assign(mission, uncertainty.sample(jax.random.key(0), 100, mission))
+    shared, (varying,) = split(mission, draws)
+    args = (shared, varying)
+    _block_field = phase_field(0)  # the burn-1 block field, in normalised phase time τ
+    y0 = jax.vmap(lambda v: initial_state(member_mission(shared, v)))(varying)
+    t_start = 0.9  # τ: 2.52 s into the 2.8 s burn
     state = diffrax.diffeqsolve(
         diffrax.ODETerm(_block_field),
         diffrax.Tsit5(),
-        phase.t0,
+        0.0,
         t_start,
         None,
         y0,
@@ -63,7 +69,7 @@ def run():
         stepsize_controller=diffrax.PIDController(rtol=3e-5, atol=3e-5),
     ).ys[-1]
     cotangent = jnp.ones_like(state)
-    dt = 0.01
+    dt = 0.01 / 2.8  # 0.01 s in τ
 
     def field(t, y):
         return _block_field(t, y, args)
