@@ -13,6 +13,8 @@ switching a source off (``only``) keeps every other source's draws.
 the Monte Carlo draws and for the cells of a design grid alike.
 """
 
+import math
+
 import equinox as eqx
 import jax
 import jax.numpy as jnp
@@ -235,31 +237,43 @@ class Uncertainty(eqx.Module):
 def default_misalignment(num_stages: int, std_deg: float = 0.1) -> Uncertainty:
     """Thrust misalignment of every stage, φ ~ N(0, ``std_deg``²), θ ~ U(0°, 180°): the default
     uncertainty of the CLI's dispersion commands when a rocket file gives none."""
-    import math
-
     distribution = ThrustMisalignment(angle_std=[math.radians(std_deg)] * num_stages)
     return Uncertainty((Source(MISALIGNMENT, distribution),))
 
 
 def from_specs(specs) -> Uncertainty:
-    """An ``Uncertainty`` from a rocket file's parsed ``[[uncertainty]]`` entries (dicts with
-    ``name``, ``path``, ``distribution`` and the distribution's parameters in SI units)."""
+    """An ``Uncertainty`` from a rocket file's parsed ``[[uncertainty]]`` entries
+    (``rocketjax.io.uncertainty``: dicts with ``name``, ``path``, ``distribution`` and its
+    parameters in SI units): ``normal`` (``std``), ``truncated_normal`` (``std``,
+    ``limit_sigma``: bounds at ± that many σ), ``uniform`` (``half_width``: ± about the nominal),
+    ``misalignment`` (``std`` per stage, ``azimuth_low``/``azimuth_high``)."""
     from .distributions import Normal, TruncatedNormal, Uniform
 
-    kinds = {"normal": Normal, "truncated_normal": TruncatedNormal, "uniform": Uniform}
     sources = []
     for spec in specs:
-        spec = dict(spec)
-        name, kind = spec.pop("name"), spec.pop("distribution")
-        path = spec.pop("path", None)
+        name, kind, relative = spec["name"], spec["distribution"], spec.get("relative", False)
         if kind == MISALIGNMENT:
-            spec.pop("relative", None)
-            sources.append(Source(name, ThrustMisalignment(**spec)))
-        elif kind in kinds:
-            sources.append(Source(name, kinds[kind](**spec), path))
+            distribution = ThrustMisalignment(
+                angle_std=spec["std"],
+                azimuth_low=spec.get("azimuth_low", 0.0),
+                azimuth_high=spec.get("azimuth_high", math.pi),
+            )
+            sources.append(Source(name, distribution))
+            continue
+        if kind == "normal":
+            distribution = Normal(std=spec["std"], relative=relative)
+        elif kind == "truncated_normal":
+            bound = spec["limit_sigma"] * spec["std"]
+            distribution = TruncatedNormal(
+                std=spec["std"], low=-bound, high=bound, relative=relative
+            )
+        elif kind == "uniform":
+            width = spec["half_width"]
+            distribution = Uniform(low=-width, high=width, relative=relative)
         else:
             raise ValueError(
-                f"uncertainty {name!r}: distribution {kind!r}; allowed: "
-                f"{', '.join([*kinds, MISALIGNMENT])}"
+                f"uncertainty {name!r}: distribution {kind!r}; allowed: normal, "
+                "truncated_normal, uniform, misalignment"
             )
+        sources.append(Source(name, distribution, spec["path"]))
     return Uncertainty(tuple(sources))

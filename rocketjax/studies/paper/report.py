@@ -1,9 +1,10 @@
 """``rocketjax reproduce``: the paper's Sect. 3 end to end, as a Markdown report with figures.
 
-Writes ``report.md``, ``results.json`` and PNG figures to the output folder:
-Tables 2-5 (ours, the paper's, ratio, cell by cell); Figs. 15 and 18 (release points and 95 %
-ellipses); Figs. 16-17 (normalised area against δ1, δ2 and the burn-1 spin); the single case of Figs. 19-24; the fin-size study of Sect. 3.2.4 (Fig. 26); the static
-margins of Sect. 2.2; and a list of targets with pass/fail.
+Writes ``report.md``, ``results.json`` and PNG figures to the output folder: Tables 2-5 (ours,
+the paper's, ratio, cell by cell); Figs. 15 and 18 (release points and 95 % ellipses); Figs.
+16-17 (normalised area against δ1, δ2 and the burn-1 spin); the single case of Figs. 19-24; the
+fin-size study of Sect. 3.2.4 (Fig. 26); the static margins of Sect. 2.2; and a list of targets
+with pass/fail.
 """
 
 import json
