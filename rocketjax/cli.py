@@ -18,7 +18,10 @@ def _use_all_cores():
     import jax
 
     if "xla_force_host_platform_device_count" not in os.environ.get("XLA_FLAGS", ""):
-        jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
+        try:
+            jax.config.update("jax_num_cpu_devices", os.cpu_count() or 1)
+        except RuntimeError:  # the backend already started (main() called in-process)
+            pass
 
 
 def _json_safe(value):

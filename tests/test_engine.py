@@ -11,8 +11,9 @@ import pytest
 from conftest import synthetic_table
 
 import rocketjax as rj
-from rocketjax.montecarlo import batch, gradients
+from rocketjax.montecarlo import batch, gradients, paths
 from rocketjax.montecarlo.dispersion import error_budget
+from rocketjax.montecarlo.statistics import confidence_ellipse
 from rocketjax.montecarlo.uncertainty import Assignments, default_misalignment
 from rocketjax.studies.paper import rocket as paper
 
@@ -38,7 +39,10 @@ def test_paper_release_points_unchanged_by_the_rewrite():
         if label.startswith("fixed"):
             # measured 8e-14: the same arithmetic up to the phase-time normalisation
             np.testing.assert_allclose(release, expected, rtol=1e-9, atol=0)
-            np.testing.assert_allclose(np.asarray(out.max_spin), ref[f"{label}_spin"], rtol=1e-9)
+            # spins of the uncanted cell are round-off (~1e-17 rad/s): absolute 1e-12 there
+            np.testing.assert_allclose(
+                np.asarray(out.max_spin), ref[f"{label}_spin"], rtol=1e-9, atol=1e-12
+            )
         else:
             # measured 0.41 m: adaptive step decisions differ at round-off; the issue's 1 m
             assert np.max(np.abs(release - expected)) <= 1.0
@@ -120,9 +124,9 @@ def test_drawn_leaves_fly_as_single_flights():
     assert out.success.shape == (1, 4) and bool(out.success.all())
     fly = jax.jit(lambda m: rj.simulate(m, jnp.linspace(0.0, 30.0, 3001), options.solver))
     for member in range(4):
-        one = draws.take(slice(member, member + 1))
-        single = Assignments(one.paths, tuple(v[0] for v in one.values))
-        m = eqx.tree_at(single._nodes, mission, single.values)
+        m = mission
+        for path, values in zip(draws.paths, draws.values, strict=True):
+            m = eqx.tree_at(paths.getter(path), m, values[member])
         flight = fly(m)
         flight.check()
         # both at 1e-10: the shared-step block and the single flight agree to millimetres
@@ -164,17 +168,31 @@ def test_outputs_against_single_flight_histories():
     np.testing.assert_allclose(q, float(np.max(flight.dynamic_pressure)), rtol=1e-6)
 
 
-def test_error_budget_adds_up_for_independent_sources():
-    """With two independent sources the covariance of all together is close to the sum of the
-    parts' (exactly in the linear limit): compare areas' squares via determinants."""
+def test_error_budget_equals_separate_runs_and_superposes():
+    """The one batched call of the error budget gives each source's ellipse as a separate run
+    of that source alone would (fixed steps: members do not share step decisions), and in this
+    small-perturbation regime the release-point deviations of all sources together are the sum
+    of the deviations of each source alone (superposition)."""
     mission = short_mission()
-    uncertainty = mixed_uncertainty(thrust_std=0.02, elevation_std=math.radians(0.5))
+    uncertainty = mixed_uncertainty(thrust_std=0.02, elevation_std=HALF_DEGREE)
     budget = error_budget(mission, uncertainty, num_draws=12, seed=1, options=FIXED)
     assert set(budget) == {"all", "misalignment", "thrust 1", "elevation"}
-    for entry in budget.values():
-        assert entry["failed"] == 0 and entry["area_km2"] > 0
-    # each source alone disperses less than all of them together
-    assert all(budget[n]["area_km2"] < budget["all"]["area_km2"] for n in uncertainty.names)
+    standard = uncertainty.sample(jax.random.key(1), 12, mission)
+    nominal = np.asarray(batch.run_batch(mission, None, None, FIXED).release_position)[0, 0]
+    deviations = {}
+    for name in budget:
+        alone = uncertainty if name == "all" else uncertainty.only(name)
+        out = batch.run_batch(mission, alone.assign(mission, standard), None, FIXED)
+        release = np.asarray(out.release_position[0])
+        deviations[name] = release - nominal
+        area = float(confidence_ellipse(release[:, :2]).area) / 1e6
+        assert budget[name]["failed"] == 0
+        # the same arithmetic in a different batch layout: equal to round-off
+        np.testing.assert_allclose(budget[name]["area_km2"], area, rtol=1e-10)
+    summed = sum(deviations[n] for n in uncertainty.names)
+    scale = np.max(np.abs(deviations["all"][:, :2]))
+    # second-order cross terms of 0.1° x 2 % x 0.5° perturbations: a few % of the deviation
+    np.testing.assert_allclose(summed[:, :2], deviations["all"][:, :2], atol=0.05 * scale)
 
 
 def test_bad_paths_and_shapes_are_named():

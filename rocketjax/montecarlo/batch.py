@@ -130,12 +130,13 @@ def solve_block(shared, cell, draws, size: int, options: BatchOptions, outputs):
     return values, ok & finite, steps
 
 
-def _solve_blocks(shared, cells, draws, size, options, outputs):
+def _solve_blocks(shared, cells, draws, units, size, options, outputs):
+    # ``units`` (U,) gives lax.map its length when nothing varies (cells and draws None)
     def one(args):
-        cell, member_draws = args
+        cell, member_draws, _ = args
         return solve_block(shared, cell, member_draws, size, options, outputs)
 
-    return jax.lax.map(one, (cells, draws))
+    return jax.lax.map(one, (cells, draws, units))
 
 
 def _device_mesh(options: BatchOptions):
@@ -148,12 +149,12 @@ def _device_mesh(options: BatchOptions):
 
 
 def make_block_solver(options: BatchOptions, outputs, size: int):
-    """A jitted ``(shared, cells (U, ...), draws (U, size, ...)) -> (values, success, steps)``
-    over U blocks, sharded over the local devices (U a multiple of the device count)."""
+    """A jitted ``(shared, cells (U, ...), draws (U, size, ...), units (U,)) -> (values, success,
+    steps)`` over U blocks, sharded over the local devices (U a multiple of the device count)."""
     mesh = _device_mesh(options)
 
-    def run(shared, cells, draws):
-        return _solve_blocks(shared, cells, draws, size, options, outputs)
+    def run(shared, cells, draws, units):
+        return _solve_blocks(shared, cells, draws, units, size, options, outputs)
 
     if mesh.size == 1:
         return eqx.filter_jit(run)
@@ -161,13 +162,13 @@ def make_block_solver(options: BatchOptions, outputs, size: int):
     sharded = jax.shard_map(
         run,
         mesh=mesh,
-        in_specs=(PartitionSpec(), blocks, blocks),
+        in_specs=(PartitionSpec(), blocks, blocks, blocks),
         out_specs=(blocks, blocks, blocks),
         check_vma=False,
     )
     replicated = NamedSharding(mesh, PartitionSpec())
     by_block = NamedSharding(mesh, blocks)
-    return jax.jit(sharded, in_shardings=(replicated, by_block, by_block))
+    return jax.jit(sharded, in_shardings=(replicated, by_block, by_block, by_block))
 
 
 _SOLVER_CACHE = {}
@@ -302,7 +303,7 @@ def run_batch(
         units = np.minimum(np.arange(i * per_call, (i + 1) * per_call), n_units - 1)
         unit_cells = _take(cell_part, cell_of_unit[units])
         unit_draws = _take(draw_part, draw_of_unit[units])
-        results.append(jax.device_get(solver(shared, unit_cells, unit_draws)))
+        results.append(jax.device_get(solver(shared, unit_cells, unit_draws, units)))
     values, success, steps = jax.tree.map(lambda *xs: np.concatenate(xs)[:n_units], *results)
     padded = blocks_per_cell * block
 
