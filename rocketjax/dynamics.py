@@ -29,7 +29,8 @@ moment; there is no separate İω term either (Thomson's form has none).
 
 **Forces.** Gravity m g(h) along +z_G at c (inverse square, current mass); thrust |F_T| d(φ, θ)
 at e; aerodynamics from ``aero.aero_loads`` at the table's reference point, with the velocity of
-that point (v_P + ω × r_P,ref) — no wind; base drag only when this configuration's motor is off;
+that point relative to the air (v_P + ω × r_P,ref − wind, ``Mission.environment``); base drag
+only when this configuration's motor is off;
 an optional ``ExternalLoad``. Attitude kinematics: ``quaternion.kinematics``.
 """
 
@@ -37,8 +38,6 @@ import jax.numpy as jnp
 
 from . import quaternion
 from .aero import aero_loads
-from .atmosphere import standard_atmosphere
-from .gravity import gravity_vector_ground
 from .mass import MassProperties
 from .mission import Mission, PhaseSpec
 
@@ -79,7 +78,7 @@ def phase_mass_properties(mission: Mission, phase: PhaseSpec, t):
             propellant.append(full)
     mass_properties = rocket.mass_properties(k, propellant)
     if phase.motor_state == "burning":
-        mass_rate = -rocket.stages[k].motor.mass_flow_rate
+        mass_rate = -rocket.stages[k].motor.mass_flow_at(t - phase.ignition_time)
     else:
         mass_rate = jnp.zeros_like(mass_properties.mass)
     return mass_properties, mass_rate
@@ -98,8 +97,10 @@ def loads(t, y, mission: Mission, phase: PhaseSpec):
     centre = mass_properties.centre_of_mass
     position_centre = position_nose + rotation @ axis_point(centre)
     altitude = -position_centre[2]
-    atmosphere = standard_atmosphere(altitude)
-    velocity_nose_body = rotation.T @ velocity_nose
+    environment = mission.environment
+    atmosphere = environment.air(altitude)
+    # air-relative velocity of the nose tip, body axes (the wind is the air's velocity in G)
+    velocity_nose_body = rotation.T @ (velocity_nose - environment.wind(altitude))
 
     force = jnp.zeros(3)
     moment = jnp.zeros(3)
@@ -123,7 +124,7 @@ def loads(t, y, mission: Mission, phase: PhaseSpec):
         moment = moment + aero_moment + jnp.cross(arm, aero_force)
     if phase.motor_state == "burning":
         motor = rocket.stages[k].motor
-        thrust = motor.thrust * motor.thrust_direction()
+        thrust = motor.thrust_at(t - phase.ignition_time) * motor.thrust_direction()
         exit_point = axis_point(motor.nozzle_exit_station)
         grain_point = axis_point(motor.grain_station)
         jet = 2.0 * mass_rate * jnp.cross(omega, exit_point - grain_point)
@@ -138,12 +139,13 @@ def loads(t, y, mission: Mission, phase: PhaseSpec):
         load = mission.external_load
         force = force + load.force_body
         moment = moment + jnp.cross(axis_point(load.station) - axis_point(centre), load.force_body)
-    gravity = gravity_vector_ground(altitude)
+    gravity = environment.gravity(altitude)
     info = dict(
         info,
         altitude=altitude,
         position_centre=position_centre,
         rotation=rotation,
+        air_velocity_body=velocity_nose_body,
         mass_rate=mass_rate,
         atmosphere=atmosphere,
     )
@@ -199,14 +201,15 @@ def outputs(t, y, mission: Mission, phase: PhaseSpec):
     velocity_centre = y[3:6] + rotation @ jnp.cross(omega, centre_from_nose)
     speed = jnp.linalg.norm(velocity_centre)
     atmosphere = info["atmosphere"]
-    velocity_body = rotation.T @ velocity_centre
     if "alpha" in info:
         alpha, mach, dynamic_pressure = info["alpha"], info["mach"], info["dynamic_pressure"]
     else:
-        cross_speed = jnp.sqrt(velocity_body[1] ** 2 + velocity_body[2] ** 2)
-        alpha = jnp.arctan2(cross_speed, velocity_body[0])
-        mach = speed / atmosphere.speed_of_sound
-        dynamic_pressure = 0.5 * atmosphere.density * speed**2
+        air = info["air_velocity_body"] + jnp.cross(omega, centre_from_nose)
+        cross_speed = jnp.sqrt(air[1] ** 2 + air[2] ** 2)
+        alpha = jnp.arctan2(cross_speed, air[0])
+        airspeed = jnp.linalg.norm(air)
+        mach = airspeed / atmosphere.speed_of_sound
+        dynamic_pressure = 0.5 * atmosphere.density * airspeed**2
     return {
         "position_G": info["position_centre"],
         "velocity_G": velocity_centre,

@@ -16,6 +16,7 @@ from jaxtyping import Array, Float
 
 from ._validate import _concrete, check_range
 from .aero import AeroTable
+from .environment import Environment
 from .rocket import Rocket
 
 
@@ -93,13 +94,15 @@ class PhaseSpec(eqx.Module):
 
 class Mission(eqx.Module):
     """Everything a flight needs. ``aero`` holds one ``AeroTable`` per configuration, or is
-    ``None`` to fly without aerodynamics; ``external_load`` is an optional extra body force."""
+    ``None`` to fly without aerodynamics; ``external_load`` is an optional extra body force;
+    ``environment`` the atmosphere, wind and launch site (default: US76, still air, sea level)."""
 
     rocket: Rocket
     timeline: Timeline
     launch: Launch = eqx.field(default_factory=Launch)
     aero: tuple | None = None
     external_load: ExternalLoad | None = None
+    environment: Environment = eqx.field(default_factory=Environment)
 
     def __check_init__(self):
         n = self.rocket.num_stages

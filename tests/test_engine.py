@@ -142,16 +142,19 @@ def test_drawn_leaves_fly_as_single_flights():
 
 
 def test_outputs_against_single_flight_histories():
-    """Apogee, max q and max angle of attack of a ballistic coast to beyond apogee, against a
-    densely sampled single flight."""
-    mission = eqx.tree_at(lambda m: m.timeline.release_time, short_mission(), jnp.asarray(90.0))
-    mission = eqx.tree_at(lambda m: m.rocket, mission, mission.rocket.with_cant([0.005, 0.002]))
+    """Apogee, max q and max angle of attack of a ballistic coast to beyond apogee (at ~128 s),
+    against a densely sampled single flight."""
+    mission = eqx.tree_at(lambda m: m.timeline.release_time, short_mission(), jnp.asarray(180.0))
+    # a misaligned booster, no cant: an angle of attack without a fast spin (cheap at 1e-9)
+    mission = eqx.tree_at(
+        lambda m: m.rocket, mission, mission.rocket.with_misalignment(0, 0.002, 0.5)
+    )
     options = batch.BatchOptions(
         solver=rj.SolverOptions(rtol=1e-9, atol=1e-9, max_steps=50_000), progress=False
     )
     outputs = (rj.Release(), rj.Apogee(), rj.MaxDynamicPressure(), rj.MaxAngleOfAttack())
     out = batch.run_batch(mission, None, None, options, outputs)
-    ts = np.linspace(0.0, 90.0, 90_001)
+    ts = np.linspace(0.0, 180.0, 90_001)
     flight = jax.jit(lambda m: rj.simulate(m, ts, options.solver))(mission)
     flight.check()
     altitude = np.asarray(flight.altitude)
@@ -159,13 +162,29 @@ def test_outputs_against_single_flight_histories():
     assert 0 < top < ts.size - 1, "the test flight must pass its apogee"
     apogee = jax.tree.map(lambda x: float(np.asarray(x).reshape(-1)[0]), out.values["apogee"])
     assert apogee["reached"] == 1.0
-    # parabolic refinement between samples 0.2 s apart: apogee altitude to < 1 mm, its time to
-    # ~10 ms (the dense reference itself is sampled every 1 ms)
+    # parabolic refinement between samples ~0.4 s apart: apogee altitude to < 1 mm, its time to
+    # ~20 ms (the dense reference itself is sampled every 2 ms)
     assert abs(apogee["altitude_m"] - altitude[top]) < 1e-3
     assert abs(apogee["time_s"] - ts[top]) < 0.02
+    from rocketjax.dynamics import outputs as state_outputs
+
     q = float(np.asarray(out.values["max_q"]["pa"]).reshape(-1)[0])
-    # max q at burnout (a sample time of both): equal to the solver's agreement
-    np.testing.assert_allclose(q, float(np.max(flight.dynamic_pressure)), rtol=1e-6)
+    # the dynamic pressure peaks at burnout, the end of burn 1 (full stack): the single
+    # flight's burnout state gives the same value to the solvers' agreement ...
+    burn = mission.phases()[0]
+    at_burnout = state_outputs(burn.t1, flight.phase_end_state[0], mission, burn)
+    np.testing.assert_allclose(q, float(at_burnout["dynamic_pressure"]), rtol=1e-7)
+    # ... and no densely sampled time of the burn exceeds it (t = 2.8 s itself is reported in
+    # the stage-2 configuration after separation, with its own reference point)
+    in_burn = ts < float(burn.t1)
+    assert q >= float(np.max(flight.dynamic_pressure[in_burn]))
+    alpha = float(np.asarray(out.values["max_alpha"]["rad"]).reshape(-1)[0])
+    moving = np.asarray(flight.speed) >= 10.0
+    dense = float(np.max(np.asarray(flight.alpha)[moving]))
+    print("max alpha: samples", alpha, "dense", dense)
+    # the samples are a subset of the flight: never above the dense maximum; the peak is broad
+    # on the scale of the sample spacing (measured below 0.1 % apart)
+    assert alpha <= dense * (1 + 1e-9) and alpha >= 0.99 * dense
 
 
 def test_error_budget_equals_separate_runs_and_superposes():
@@ -210,3 +229,60 @@ def test_bad_paths_and_shapes_are_named():
         )
     with pytest.raises(ValueError, match="not an array leaf"):
         batch.run_batch(mission, Assignments(("launch",), (np.ones(3),)), None, FIXED)
+
+
+def test_constant_wind_is_a_galilean_shift_of_the_air():
+    """The right-hand side in a constant horizontal wind W equals the still-air one at the
+    air-relative velocity v - W (uniform gravity and an atmosphere that depends on altitude only
+    make the flight Galilean-invariant in the horizontal)."""
+    from rocketjax.dynamics import vector_field
+    from rocketjax.environment import ConstantWind, Environment
+
+    mission = short_mission()
+    phase = mission.phases()[0]
+    wind = ConstantWind(speed=12.0, direction_from=math.radians(60.0))
+    windy = eqx.tree_at(lambda m: m.environment, mission, Environment(wind=wind))
+    w = np.asarray(wind(0.0))
+    # from 60° (north-east): the air moves toward the south-west
+    assert w[0] < 0 and w[1] < 0 and w[2] == 0.0
+    np.testing.assert_allclose(np.hypot(w[0], w[1]), 12.0, rtol=1e-15)
+    rng = np.random.default_rng(0)
+    for _ in range(3):
+        q = rng.normal(size=4)
+        y = np.concatenate(
+            [[10.0, -5.0, -800.0], rng.normal(size=3) * 50 + [0, 0, -150], q / np.linalg.norm(q)]
+            + [rng.normal(size=3)]
+        )
+        shifted = y.copy()
+        shifted[3:6] -= w
+        with_wind = np.asarray(vector_field(1.0, jnp.asarray(y), (windy, phase)))
+        still = np.asarray(vector_field(1.0, jnp.asarray(shifted), (mission, phase)))
+        # accelerations and rates agree to round-off; the position rate differs by W
+        np.testing.assert_allclose(with_wind[3:], still[3:], rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(with_wind[:3] - still[:3], w, rtol=1e-12, atol=1e-12)
+
+
+def test_table_atmosphere_reproduces_us76_between_levels():
+    """A sounding made of US76 levels every 500 m gives US76 back between the levels to the
+    interpolation error (linear T, log-linear p), and continues hydrostatically above."""
+    from rocketjax.atmosphere import standard_atmosphere
+    from rocketjax.environment import TableAtmosphere
+
+    levels = np.arange(0.0, 30_001.0, 500.0)
+    us76 = standard_atmosphere(jnp.asarray(levels))
+    table = TableAtmosphere(levels, us76.temperature, us76.pressure)
+    heights = np.linspace(0.0, 30_000.0, 301) + 123.0
+    inside = heights[heights <= 30_000.0]
+    ours, reference = table(jnp.asarray(inside)), standard_atmosphere(jnp.asarray(inside))
+    # linear interpolation across the US76 layer kinks, which lie between levels (11.019 and
+    # 20.063 km geometric): measured 5.4e-4 relative in density there, 1e-3 allowed
+    np.testing.assert_allclose(ours.density, reference.density, rtol=1e-3)
+    # the temperature kinks: measured 2.7e-4 relative in the speed of sound, 5e-4 allowed
+    np.testing.assert_allclose(ours.speed_of_sound, reference.speed_of_sound, rtol=5e-4)
+    # above the table (isothermal stratosphere at 30-32 km is not; 20-32 km lapses +1 K/km):
+    # the isothermal continuation's pressure at 31 km is within 0.1 % of US76's
+    np.testing.assert_allclose(
+        float(table(31_000.0).pressure), float(standard_atmosphere(31_000.0).pressure), rtol=1e-3
+    )
+    density_table = TableAtmosphere.from_density(levels, us76.temperature, us76.density)
+    np.testing.assert_allclose(density_table.pressure, us76.pressure, rtol=1e-6)

@@ -1,0 +1,133 @@
+"""Thrust-curve motors: the RASP/CSV parser against the published designations, the tabulated
+motor's mass flow and impulse, and its special case of constant thrust."""
+
+import math
+from pathlib import Path
+
+import equinox as eqx
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+import rocketjax as rj
+from rocketjax.io.motorfile import MotorFileError, read_motor_file
+from rocketjax.motor import TabulatedMotor
+
+MOTORS = Path(__file__).resolve().parents[1] / "examples" / "motors"
+#: (file, published total impulse N s or None, published average thrust N, impulse class)
+PUBLISHED = [
+    ("Cesaroni_7579M1520.eng", 7579.0, 1520.0, "M"),
+    ("Cesaroni_2772L640.eng", 2772.0, 640.0, "L"),
+    ("Cesaroni_M1670.eng", None, 1670.0, "M"),
+]
+CLASSES = {"K": (1280, 2560), "L": (2560, 5120), "M": (5120, 10240)}
+
+
+def burn_time_5_percent(curve):
+    """Certification burn time: from 5 % of peak thrust up to 5 % of peak in the tail-off."""
+    t = np.linspace(0.0, curve.burn_time, 400_001)
+    f = np.interp(t, curve.time, curve.thrust)
+    on = t[f >= 0.05 * curve.thrust.max()]
+    return on[-1] - on[0]
+
+
+@pytest.mark.parametrize("name, impulse, average, letter", PUBLISHED)
+def test_parser_against_published_designations(name, impulse, average, letter):
+    curve = read_motor_file(MOTORS / name)
+    assert curve.time[0] == 0.0 and curve.thrust[-1] == 0.0
+    if impulse is not None:
+        # the designation's total impulse, rounded to 1 N s: the digitised curve within 0.05 %
+        assert abs(curve.total_impulse / impulse - 1) < 5e-4
+    low, high = CLASSES[letter]
+    assert low < curve.total_impulse <= high
+    # average thrust over the 5 % burn time vs the designation: measured 1.4-2.5 % apart (the
+    # certification's own burn-time reading and rounding), 3 % allowed
+    assert abs(curve.total_impulse / burn_time_5_percent(curve) / average - 1) < 0.03
+    assert curve.propellant_mass > 0 and 150 < curve.specific_impulse() < 250
+
+
+def test_bad_motor_files_name_the_line(tmp_path):
+    bad = tmp_path / "bad.eng"
+    bad.write_text("X 54 300 0 1.0 2.0 AT\n0.1 100\n0.05 50\n0.3 0\n")
+    with pytest.raises(MotorFileError, match=r"line 3: time 0.05 s does not increase"):
+        read_motor_file(bad)
+    bad.write_text("X 54 300 0 1.0 2.0 AT\n0.1 100\n0.3 20\n")
+    with pytest.raises(MotorFileError, match=r"line 3: the curve ends at 20 N"):
+        read_motor_file(bad)
+    csv = tmp_path / "curve.csv"
+    csv.write_text("time_s,thrust_N\n0,0\n0.1,500\n1.0,500\n1.1,0\n")
+    curve = read_motor_file(csv)
+    assert curve.propellant_mass is None
+    assert abs(curve.total_impulse - (0.5 * 0.1 * 500 + 0.9 * 500 + 0.5 * 0.1 * 500)) < 1e-9
+
+
+def tabulated(curve, **kwargs):
+    return TabulatedMotor(
+        time=curve.time,
+        thrust_curve=curve.thrust,
+        propellant_mass=curve.propellant_mass,
+        grain_station=1.5,
+        grain_length=0.5,
+        grain_outer_radius=0.04,
+        grain_inner_radius=0.015,
+        nozzle_exit_station=1.8,
+        **kwargs,
+    )
+
+
+def test_tabulated_motor_burns_its_propellant_and_delivers_its_impulse():
+    curve = read_motor_file(MOTORS / "Cesaroni_M1670.eng")
+    motor = tabulated(curve, impulse_scale=1.05, time_scale=0.9)
+    t = jnp.linspace(0.0, float(motor.burn_time), 20_001)
+    thrust = jax.vmap(motor.thrust_at)(t)
+    flow = jax.vmap(motor.mass_flow_at)(t)
+    remaining = jax.vmap(motor.propellant_mass_at)(t)
+    # the trapezoid on a fine grid of the piecewise-linear curve: exact up to the grid's kinks
+    delivered = float(jnp.sum(0.5 * (thrust[1:] + thrust[:-1]) * jnp.diff(t)))
+    np.testing.assert_allclose(delivered, 1.05 * curve.total_impulse, rtol=1e-6)
+    np.testing.assert_allclose(float(motor.burn_time), 0.9 * curve.burn_time, rtol=1e-15)
+    burnt = float(jnp.sum(0.5 * (flow[1:] + flow[:-1]) * jnp.diff(t)))
+    np.testing.assert_allclose(burnt, curve.propellant_mass, rtol=1e-6)
+    # the remaining mass is the integral of the flow (the closed form of the linear pieces)
+    np.testing.assert_allclose(float(remaining[0]), curve.propellant_mass, rtol=1e-15)
+    assert abs(float(remaining[-1])) < 1e-12
+    cumulative = np.concatenate([[0.0], np.cumsum(0.5 * (flow[1:] + flow[:-1]) * np.diff(t))])
+    np.testing.assert_allclose(
+        np.asarray(remaining),
+        curve.propellant_mass - cumulative,
+        atol=1e-6 * curve.propellant_mass,
+    )
+    assert float(motor.thrust_at(-0.01)) == 0.0 and float(motor.thrust_at(5.0)) == 0.0
+
+
+def test_rectangular_curve_flies_like_the_constant_thrust_motor():
+    """A curve that is constant over the burn (with a 1 µs tail) flies as ``SolidMotor``."""
+    from rocketjax.studies.paper import rocket as paper
+
+    mission = paper.validation_mission()
+    solid = mission.rocket.stages[0].motor
+    burn, thrust = float(solid.burn_time), float(solid.thrust)
+    tail = 1e-6
+    curve_motor = TabulatedMotor(
+        time=[0.0, burn - tail, burn],
+        thrust_curve=[thrust, thrust, 0.0],
+        propellant_mass=solid.propellant_mass,
+        grain_station=solid.grain_station,
+        grain_length=solid.grain_length,
+        grain_outer_radius=solid.grain_outer_radius,
+        grain_inner_radius=solid.grain_inner_radius,
+        nozzle_exit_station=solid.nozzle_exit_station,
+    )
+    curved = eqx.tree_at(lambda m: m.rocket.stages[0].motor, mission, curve_motor)
+    ts = jnp.linspace(0.0, burn - 1e-3, 101)
+    options = rj.SolverOptions(rtol=1e-10, atol=1e-10)
+    a = jax.jit(lambda m: rj.simulate(m, ts, options))(mission)
+    b = jax.jit(lambda m: rj.simulate(m, ts, options))(curved)
+    # the curve's impulse is short by thrust x tail / 2 = 1e-2 N s of 4e4 N s (2.5e-7): the
+    # same flight to that order
+    np.testing.assert_allclose(b.position_G, a.position_G, rtol=1e-6, atol=1e-6)
+    np.testing.assert_allclose(b.mass, a.mass, rtol=1e-6)
+    assert math.isclose(
+        float(curve_motor.specific_impulse), float(solid.specific_impulse), rel_tol=1e-3
+    )
