@@ -160,8 +160,30 @@ def rigid_body_accelerations(mass_properties: MassProperties, force_body, moment
     return force_body / mass_properties.mass, angular_acceleration
 
 
+#: Below the ground the state is frozen smoothly between these heights of the centre of mass
+#: (m): a flight that has hit the ground while others of its block fly on stops there instead
+#: of falling into an ever denser extrapolated atmosphere (its impact is taken at 0 m, from the
+#: samples above ground; ``phases``).
+FREEZE_HEIGHTS = (-1_000.0, -500.0)
+
+
+def underground_scale(altitude):
+    """1 above ``FREEZE_HEIGHTS[1]``, 0 below ``FREEZE_HEIGHTS[0]``, smoothstep between."""
+    low, high = FREEZE_HEIGHTS
+    s = jnp.clip((altitude - low) / (high - low), 0.0, 1.0)
+    return s * s * (3.0 - 2.0 * s)
+
+
+def centre_altitude(t, y, mission: Mission, phase: PhaseSpec):
+    """Height of the current centre of mass above the launch point, m."""
+    mass_properties, _ = phase_mass_properties(mission, phase, t)
+    rotation = quaternion.to_matrix(y[6:10])
+    return -(y[2] + rotation[2] @ axis_point(mass_properties.centre_of_mass))
+
+
 def vector_field(t, y, args):
-    """dy/dt for diffrax; ``args = (mission, phase)``."""
+    """dy/dt for diffrax; ``args = (mission, phase)``. Frozen (smoothly) far below the ground:
+    see ``FREEZE_HEIGHTS``."""
     mission, phase = args
     omega = y[10:13]
     mass_properties, force, moment, gravity, info = loads(t, y, mission, phase)
@@ -183,7 +205,8 @@ def vector_field(t, y, args):
         along = jnp.maximum(jnp.dot(rotation @ accel_centre_body + gravity, rail_direction), 0.0)
         accel_nose = jnp.where(on_rail, along * rail_direction, accel_nose)
         omega_dot = jnp.where(on_rail, 0.0, omega_dot)
-    return jnp.concatenate([y[3:6], accel_nose, q_dot, omega_dot])
+    scale = underground_scale(info["altitude"])
+    return scale * jnp.concatenate([y[3:6], accel_nose, q_dot, omega_dot])
 
 
 def launch_frame(mission: Mission):

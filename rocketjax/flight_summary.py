@@ -59,14 +59,36 @@ def summarise(mission: Mission, flight: Flight) -> dict:
             events.append(at(t1 - 1e-9, f"stage {burn_index} burnout"))
         elif phase.name.endswith("(attached)"):
             events.append(at(t1, f"stage {phase.configuration + 1} separation"))
-    events.append(at(float(ts[-1]), "release"))
-    i = -1
-    release = {
-        "t_s": float(ts[i]),
-        "x_m": float(flight.position_G[i, 0]),
-        "y_m": float(flight.position_G[i, 1]),
-        "altitude_m": float(flight.altitude[i]),
-    }
+    impact = ground_impact(flight)
+    altitude = np.asarray(flight.altitude)
+    if impact is None:
+        events.append(at(float(ts[-1]), "release"))
+        release = {
+            "t_s": float(ts[-1]),
+            "x_m": float(flight.position_G[-1, 0]),
+            "y_m": float(flight.position_G[-1, 1]),
+            "altitude_m": float(altitude[-1]),
+        }
+        impacts = []
+    else:
+        events = [e for e in events if e["t_s"] <= impact["t_s"]]
+        events.append(
+            {
+                "name": "ground impact",
+                "t_s": impact["t_s"],
+                "speed_m_s": impact["speed_m_s"],
+                "mach": float("nan"),
+                "altitude_m": 0.0,
+            }
+        )
+        release = {
+            "t_s": None,
+            "x_m": None,
+            "y_m": None,
+            "altitude_m": None,
+            "status": "impacted before release",
+        }
+        impacts = [dict(body=mission.rocket.stages[-1].name, **impact)]
     success = bool(np.all(np.asarray(flight.phase_success)))
     solver = {
         "status": "success" if success else "failed",
@@ -81,7 +103,52 @@ def summarise(mission: Mission, flight: Flight) -> dict:
         ],
         "steps": int(np.sum(np.asarray(flight.phase_steps))),
     }
-    return {"release": release, "max_spin_rad_s": max_spin, "events": events, "solver": solver}
+    return {
+        "release": release,
+        "impacts": impacts,
+        "min_altitude_m": float(np.nanmin(altitude)),
+        "max_spin_rad_s": max_spin,
+        "events": events,
+        "solver": solver,
+    }
+
+
+def ground_impact(flight: Flight):
+    """Where the flight's centre of mass reached the ground (the launch point's height), or None
+    if it ended in the air: ``t_s``, ``x_m``, ``y_m``, ``speed_m_s``. Located between the last
+    history point above the ground and the first below by the cubic Hermite interpolant of the
+    positions and velocities (the same as ``montecarlo.outputs.Impact``)."""
+    altitude = np.asarray(flight.altitude)
+    below = np.flatnonzero(altitude < 0.0)
+    if below.size == 0:
+        return None
+    i = int(below[0])
+    ts, p, v = np.asarray(flight.ts), np.asarray(flight.position_G), np.asarray(flight.velocity_G)
+    dt = ts[i] - ts[i - 1]
+
+    def hermite(s, f0, f1, d0, d1):
+        return (
+            (2 * s**3 - 3 * s**2 + 1) * f0
+            + (s**3 - 2 * s**2 + s) * dt * d0
+            + (-2 * s**3 + 3 * s**2) * f1
+            + (s**3 - s**2) * dt * d1
+        )
+
+    low, high = 0.0, 1.0
+    for _ in range(60):
+        mid = 0.5 * (low + high)
+        if hermite(mid, altitude[i - 1], altitude[i], -v[i - 1, 2], -v[i, 2]) > 0:
+            low = mid
+        else:
+            high = mid
+    s = 0.5 * (low + high)
+    velocity = (1 - s) * v[i - 1] + s * v[i]
+    return {
+        "t_s": float(ts[i - 1] + s * dt),
+        "x_m": float(hermite(s, p[i - 1, 0], p[i, 0], v[i - 1, 0], v[i, 0])),
+        "y_m": float(hermite(s, p[i - 1, 1], p[i, 1], v[i - 1, 1], v[i, 1])),
+        "speed_m_s": float(np.linalg.norm(velocity)),
+    }
 
 
 def velocity_deflection(flight: Flight):

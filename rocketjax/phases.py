@@ -23,8 +23,9 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
+import optimistix as optx
 
-from .dynamics import initial_state, outputs, vector_field
+from .dynamics import centre_altitude, initial_state, outputs, vector_field
 from .mission import Mission
 
 #: Quantities that the samples of a phase can hold (see :func:`sample_quantities`).
@@ -34,11 +35,18 @@ SAMPLE_FIELDS = (
     "altitude",
     "x",
     "y",
+    "vx",
+    "vy",
+    "vz",
     "speed",
     "dynamic_pressure",
     "alpha",
     "mach",
 )
+
+#: The block's solve of a phase stops when every member's centre of mass is this far below the
+#: ground (m); impacts are then located at 0 m from the samples (``montecarlo.outputs.Impact``).
+GROUND_EVENT_DEPTH = 0.5
 
 
 def member_mission(shared: Mission, varying) -> Mission:
@@ -79,11 +87,15 @@ def sample_quantities(t, y, mission: Mission, phase, fields: tuple):
     if all(f in cheap for f in fields):
         return jnp.stack([jnp.broadcast_to(cheap[f], ()) for f in fields])
     derived = outputs(t, y, mission, phase)
+    velocity = derived["velocity_G"]
     values = dict(
         cheap,
         altitude=derived["altitude"],
         x=derived["position_G"][0],
         y=derived["position_G"][1],
+        vx=velocity[0],
+        vy=velocity[1],
+        vz=velocity[2],
         speed=derived["speed"],
         dynamic_pressure=derived["dynamic_pressure"],
         alpha=derived["alpha"],
@@ -107,6 +119,23 @@ def _sampler(index: int, fields: tuple):
     return fn
 
 
+def _ground_event(index: int):
+    """Continuous event: the highest member's centre of mass GROUND_EVENT_DEPTH below ground."""
+
+    def cond(t, y, args, **kwargs):  # diffrax passes t (here the phase's τ), y, args by name
+        tau = t
+        shared, varying = args
+
+        def member(yi, vi):
+            mission = member_mission(shared, vi)
+            phase = _member_phase(mission, index)
+            return centre_altitude(phase.t0 + tau * (phase.t1 - phase.t0), yi, mission, phase)
+
+        return jnp.max(_map_members(member, y, varying)) + GROUND_EVENT_DEPTH
+
+    return diffrax.Event(cond, root_finder=optx.Newton(rtol=1e-10, atol=1e-10))
+
+
 def _max_member_rms(y):
     return jnp.max(jnp.sqrt(jnp.mean(jnp.square(y), axis=-1)))
 
@@ -114,14 +143,20 @@ def _max_member_rms(y):
 class PhaseRecord(eqx.Module):
     """What :func:`integrate_block` keeps of one phase (leading axis B = block members).
 
-    ``t0``/``t1`` (B,) phase start and end (s); ``end_state`` (B, 13); ``samples`` (n, B, k)
-    of the requested fields at n evenly spaced phase times, or ``None``; ``history`` (n_ts, B,
-    13) states at the requested times ``ts`` (clipped into the phase), or ``None``; ``result``
-    diffrax's result code (-1: not integrated because an earlier phase failed); ``success``;
-    ``steps`` accepted steps."""
+    ``t0``/``t1`` (B,) phase start and end (s); ``t_end`` (B,) where the solve stopped (``t1``,
+    or the ground event; = ``t0`` for a phase not flown); ``end_state`` (B, 13) there;
+    ``end_samples`` (B, k) the sample fields at ``t_end``; ``samples`` (n, B, k) of the
+    requested fields at n evenly spaced phase times, or ``None`` (times after a ground event
+    hold the end values); ``history`` (n_ts, B, 13) states at the requested times ``ts``
+    (clipped into the phase; NaN after a ground event), or ``None``; ``result`` diffrax's result
+    code (-1: not integrated because an earlier phase failed); ``success``; ``landed`` (the
+    ground event stopped the solve); ``steps`` accepted steps."""
 
     t0: jax.Array
     t1: jax.Array
+    t_end: jax.Array
+    end_samples: jax.Array | None
+    landed: jax.Array
     end_state: jax.Array
     samples: jax.Array | None
     history: jax.Array | None
@@ -137,6 +172,7 @@ def integrate_block(
     solver_options,
     samples=None,
     ts=None,
+    ground: bool = True,
 ):
     """Integrate a block of ``size`` members through every phase.
 
@@ -147,6 +183,9 @@ def integrate_block(
       number of evenly spaced sample times over the phase, including both ends, and a tuple of
       ``SAMPLE_FIELDS``; count 0 for none).
     - ``ts``: optional shared sample times (s) for state histories (the single flight).
+    - ``ground``: stop at ground contact (a phase's solve ends when every member's centre of
+      mass is ``GROUND_EVENT_DEPTH`` below the ground; later phases are not flown). Members that
+      land earlier fly on below the ground until frozen (``dynamics.FREEZE_HEIGHTS``).
 
     **Returns:** ``(phases, records)``: the static phase list of the first member's mission and
     one :class:`PhaseRecord` per phase.
@@ -170,6 +209,7 @@ def integrate_block(
     y = members(lambda v: initial_state(member_mission(shared, v)))
     y = jnp.broadcast_to(y, (size, 13))
     ok = jnp.asarray(True)
+    landed = jnp.asarray(False)
     records = []
     for index, spec in enumerate(phase_specs):
 
@@ -178,7 +218,8 @@ def integrate_block(
             return jnp.stack([phase.t0, phase.t1])
 
         t0, t1 = jnp.broadcast_to(members(times), (size, 2)).T
-        tau1 = jnp.where(ok, 1.0, 0.0)
+        flying = ok & ~landed
+        tau1 = jnp.where(flying, 1.0, 0.0)
         subs = [diffrax.SubSaveAt(t1=True)]
         count, fields = samples(spec) if samples is not None else (0, ())
         if count:
@@ -201,23 +242,36 @@ def integrate_block(
             stepsize_controller=controller,
             max_steps=solver_options.max_steps,
             adjoint=solver_options.make_adjoint(),
+            event=_ground_event(index) if ground else None,
             throw=False,
         )
-        success = ok & (solution.result == diffrax.RESULTS.successful)
+        event = solution.result == diffrax.RESULTS.event_occurred
+        success = ok & ((solution.result == diffrax.RESULTS.successful) | event)
         result = jnp.where(ok, solution.result._value, -1)
         ok = success
+        landed = landed | (event & flying)
         y = jnp.where(ok, solution.ys[0][-1], jnp.nan)
+        tau_end = jnp.where(flying, solution.ts[0][-1], 0.0)
+        t_end = t0 + tau_end * (t1 - t0)
         position = 1
-        phase_samples = history = None
+        phase_samples = history = end_samples = None
         if count:
-            phase_samples = jnp.where(ok, solution.ys[position], jnp.nan)
+            end_samples = _sampler(index, tuple(fields))(tau_end, y, (shared, varying))
+            raw = solution.ys[position]
+            # times after a ground event are not flown: they hold the end values
+            phase_samples = jnp.where(jnp.isfinite(raw), raw, end_samples[None])
+            phase_samples = jnp.where(ok, phase_samples, jnp.nan)
             position += 1
         if ts is not None:
-            history = jnp.where(ok, solution.ys[position], jnp.nan)
+            raw = solution.ys[position]
+            history = jnp.where(ok & jnp.isfinite(raw), raw, jnp.nan)
         records.append(
             PhaseRecord(
                 t0=t0,
                 t1=t1,
+                t_end=t_end,
+                end_samples=end_samples,
+                landed=landed,
                 end_state=y,
                 samples=phase_samples,
                 history=history,

@@ -286,3 +286,62 @@ def test_table_atmosphere_reproduces_us76_between_levels():
     )
     density_table = TableAtmosphere.from_density(levels, us76.temperature, us76.density)
     np.testing.assert_allclose(density_table.pressure, us76.pressure, rtol=1e-6)
+
+
+def test_ground_impact_against_an_independent_integration():
+    """A vacuum coast after burnout (no aerodynamics, inverse-square gravity) to the ground: the
+    impact time and point of the block solver's ``Impact`` output and of the single flight's
+    summary against scipy's solve_ivp with a terminal event, started from the same burnout
+    state."""
+    from scipy.integrate import solve_ivp
+
+    from rocketjax.constants import EARTH_RADIUS, STANDARD_GRAVITY
+    from rocketjax.flight_summary import fly, ground_impact
+
+    base = paper.validation_mission(lateral_force=0.0)
+    mission = eqx.tree_at(
+        lambda m: (m.launch.elevation, m.timeline.release_time),
+        base,
+        (jnp.asarray(math.radians(75.0)), jnp.asarray(200.0)),
+    )
+    options = batch.BatchOptions(
+        solver=rj.SolverOptions(rtol=1e-10, atol=1e-10, max_steps=50_000), progress=False
+    )
+    out = batch.run_batch(mission, None, None, options, (rj.Release(), rj.Impact()))
+    impact = jax.tree.map(
+        lambda x: np.asarray(x).reshape((-1,) + np.shape(x)[2:])[0], out.values["impact"]
+    )
+    assert impact["impacted"] == 1.0 and bool(out.success[0, 0])
+    assert out.values["release"]["impacted_before"][0, 0] == 1.0
+    assert np.isnan(np.asarray(out.release_position)).all()
+
+    flight = fly(mission, rj.SolverOptions(rtol=1e-10, atol=1e-10))
+    burnout = float(mission.phases()[0].t1)
+    i = int(np.argmin(np.abs(np.asarray(flight.ts) - burnout)))
+    p0, v0 = np.asarray(flight.position_G[i]), np.asarray(flight.velocity_G[i])
+
+    def rhs(t, s):
+        g = STANDARD_GRAVITY * (EARTH_RADIUS / (EARTH_RADIUS - s[2])) ** 2
+        return np.concatenate([s[3:], [0.0, 0.0, g]])
+
+    ground = lambda t, s: s[2]
+    ground.terminal, ground.direction = True, 1.0
+    sol = solve_ivp(
+        rhs,
+        (flight.ts[i], 200.0),
+        np.concatenate([p0, v0]),
+        events=ground,
+        rtol=1e-12,
+        atol=1e-9,
+    )
+    t_ref, state_ref = sol.t_events[0][0], sol.y_events[0][0]
+    # both integrations converged far below these: the Hermite location between samples 0.5 s
+    # apart (cubic, on a parabola-like arc) to < 1 mm and 1e-5 s
+    assert abs(impact["time_s"] - t_ref) < 1e-4
+    np.testing.assert_allclose(impact["position_m"][:2], state_ref[:2], atol=5e-3)
+    np.testing.assert_allclose(impact["speed_m_s"], np.linalg.norm(state_ref[3:]), rtol=1e-4)
+    single = ground_impact(flight)
+    assert abs(single["t_s"] - t_ref) < 1e-4
+    np.testing.assert_allclose([single["x_m"], single["y_m"]], state_ref[:2], atol=5e-3)
+    # the flight stops within the event's depth below ground, never further
+    assert float(np.nanmin(np.asarray(flight.altitude))) >= -0.5 - 1e-6

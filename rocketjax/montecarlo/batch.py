@@ -123,11 +123,11 @@ def solve_block(shared, cell, draws, size: int, options: BatchOptions, outputs):
             samples.append({f: record.samples[..., i] for i, f in enumerate(fields)})
     values = {o.name: o.evaluate(specs, records, samples, base, draws) for o in outputs}
     ok = records[-1].success
-    finite = jnp.full((size,), True)
-    for leaf in jax.tree.leaves(values):
-        finite = finite & jnp.all(jnp.isfinite(leaf.reshape(size, -1)), axis=-1)
+    sound = jnp.full((size,), True)
+    for output in outputs:
+        sound = sound & output.valid(values[output.name])
     steps = sum(r.steps for r in records)
-    return values, ok & finite, steps
+    return values, ok & sound, steps
 
 
 def _solve_blocks(shared, cells, draws, units, size, options, outputs):

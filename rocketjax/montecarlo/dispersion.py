@@ -86,19 +86,24 @@ def cell_summaries(results: BatchResults) -> list[dict]:
         success = np.asarray(results.success[c])
         values = jax.tree.map(lambda x, c=c: np.asarray(x[c]), results.values)
         cell = {"n": int(success.size), "failed": int((~success).sum())}
+        if "release" in values:
+            before = values["release"]["impacted_before"] > 0
+            cell["impacted_before_release"] = int((success & before).sum())
         outputs = {}
         for name, entries in values.items():
             outputs[name] = {}
             for key, value in entries.items():
-                summary = value_summary(value, success)
-                if key == "position_m" and success.sum() >= 3:
-                    summary["ellipses"] = ellipses(value[:, :2], success)
+                usable = success & np.all(np.isfinite(value.reshape(success.size, -1)), axis=-1)
+                summary = value_summary(value, usable)
+                if key == "position_m" and usable.sum() >= 3:
+                    summary["ellipses"] = ellipses(value[:, :2], usable)
                 outputs[name][key] = summary
         if "release" in values:
             release = values["release"]["position_m"]
-            cell["ellipse"] = ellipse_summary(release[:, :2], success)
-            cell["ellipses"] = ellipses(release[:, :2], success)
-            altitude = -release[success, 2]
+            released = success & np.all(np.isfinite(release), axis=-1)
+            cell["ellipse"] = ellipse_summary(release[:, :2], released)
+            cell["ellipses"] = ellipses(release[:, :2], released)
+            altitude = -release[released, 2]
             cell["release_mean_altitude_m"] = float(altitude.mean()) if altitude.size else None
         if "max_spin" in values:
             spin = values["max_spin"]["rad_s"][success]

@@ -48,8 +48,9 @@ def dispersion_statistics(
     Differentiable in ``mission`` and ``uncertainty`` (its distributions' parameters)."""
     draws = uncertainty.assign(mission, standard)
     values, success = cell_values(mission, draws, options, outputs)
-    weights = success.astype(float)
     release = values["release"]["position_m"]
+    # members impacted before release have no release point (NaN): not in the statistics
+    weights = (success & jnp.all(jnp.isfinite(release), axis=-1)).astype(float)
     out = {
         "area": confidence_ellipse(release[:, :2], weights).area,
         "mean_altitude": weighted_mean(-release[:, 2], weights),

@@ -48,28 +48,61 @@ class AbstractOutput(eqx.Module):
     def evaluate(self, specs, records, samples, shared, varying) -> dict:
         raise NotImplementedError
 
+    def valid(self, values) -> jax.Array:
+        """(B,) True where the member's values are sound (default: all finite). NaN is sound
+        where it means "not reached" (no impact in the air, no release after an impact)."""
+        return _all_finite(values)
+
+
+def _all_finite(values, where=None):
+    leaves = jax.tree.leaves(values)
+    size = leaves[0].shape[0]
+    finite = jnp.full((size,), True)
+    for leaf in leaves:
+        finite = finite & jnp.all(jnp.isfinite(leaf.reshape(size, -1)), axis=-1)
+    return finite if where is None else finite | ~where
+
 
 class Release(AbstractOutput):
     name: str = eqx.field(static=True, init=False, default="release")
 
     def evaluate(self, specs, records, samples, shared, varying):
-        last_spec, last = specs[-1], records[-1]
+        last = records[-1]
 
         def member(y, v, t):
             mission = member_mission(shared, v)
             phase = mission.phases()[-1]
             out = state_outputs(t, y, mission, phase)
-            return out["position_G"], out["velocity_G"]
+            return out["position_G"], out["velocity_G"], out["altitude"]
 
-        del last_spec
         axes = (0, None if varying is None else 0, 0)
-        position, velocity = jax.vmap(member, in_axes=axes)(last.end_state, varying, last.t1)
+        position, velocity, altitude = jax.vmap(member, in_axes=axes)(
+            last.end_state, varying, last.t1
+        )
+        # a member whose centre of mass went below the ground before the release time has no
+        # release point: never extrapolated (NaN, counted as impacted before release)
+        landed = _landed_by(samples, last.t_end, last.t1) | (altitude < 0.0)
+        nan = jnp.where(landed, jnp.nan, 1.0)
         return {
-            "position_m": position,
-            "velocity_m_s": velocity,
-            "altitude_m": -position[:, 2],
-            "time_s": last.t1,
+            "position_m": position * nan[:, None],
+            "velocity_m_s": velocity * nan[:, None],
+            "altitude_m": -position[:, 2] * nan,
+            "time_s": last.t1 * nan,
+            "impacted_before": jnp.where(landed, 1.0, 0.0),
         }
+
+    def valid(self, values):
+        return _all_finite(values, where=values["impacted_before"] == 0.0)
+
+
+def _landed_by(samples, t_end, t1):
+    """Members whose solve stopped early (the ground event) or whose centre of mass has a sample
+    below ground."""
+    stopped = t_end < t1 - 1e-9 * jnp.maximum(1.0, jnp.abs(t1))
+    if any(s is not None and "altitude" in s for s in samples):
+        below = jnp.any(_all_samples(samples, "altitude") < 0.0, axis=0)
+        return stopped | below
+    return stopped
 
 
 class MaxSpin(AbstractOutput):
