@@ -10,6 +10,7 @@ import xml.etree.ElementTree as ET
 from pathlib import Path
 
 import numpy as np
+import PIL.Image
 import pymap3d
 import pytest
 from matplotlib.path import Path as MplPath
@@ -520,13 +521,15 @@ def pixels_of(image, rgb_hex):
 def test_plot_is_a_png_with_every_body(tmp_path):
     import matplotlib.image
 
-    path = export.plot_impacts(tmp_path / "impacts.png", make_bodies())
+    path = export.plot_impacts(tmp_path / "impacts.png", make_bodies(), PROVENANCE)
     assert Path(path).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     image = matplotlib.image.imread(path)[..., :3]
     assert image.shape[0] > 400 and image.shape[1] > 400
     for rgb in export.BODY_COLOURS[:3]:  # each body's points are drawn in its colour
         assert pixels_of(image, rgb) > 50
     assert pixels_of(image, export.BODY_COLOURS[3]) == 0  # a fourth body's colour is not
+    with PIL.Image.open(path) as png:
+        assert json.loads(png.text["provenance"]) == PROVENANCE
 
 
 def test_export_modules_do_not_import_jax():

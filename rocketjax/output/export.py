@@ -360,10 +360,16 @@ def write_kml(path, site: Mapping, bodies: Mapping, provenance: Mapping, n_point
 _ELLIPSE_LINES = ("-", "--", ":", "-.")
 
 
-def plot_impacts(path, bodies: Mapping, title="impact points and ellipses", n_points=180) -> str:
+def plot_impacts(
+    path, bodies: Mapping, provenance=None, title="impact points and ellipses", n_points=180
+) -> str:
     """PNG of each body's points and ellipses in km east (x) / north (y) of the launch site
-    (equal axes, legend); ``bodies`` as in ``write_geojson``. Written atomically; returns
+    (equal axes, legend); ``bodies`` as in ``write_geojson``. A ``provenance`` mapping, if given,
+    goes into the PNG's text metadata (key ``provenance``, as JSON). Written atomically; returns
     ``path``."""
+    metadata = {"Software": "rocketjax"}
+    if provenance is not None:
+        metadata["provenance"] = json.dumps(check_provenance(provenance), allow_nan=False)
     bodies = check_bodies(bodies)
     fig = Figure(figsize=(7.5, 7.0), layout="constrained")
     FigureCanvasAgg(fig)
@@ -382,4 +388,6 @@ def plot_impacts(path, bodies: Mapping, title="impact points and ellipses", n_po
     ax.set_aspect("equal", adjustable="datalim")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="best")
-    return atomic_write(path, lambda f: fig.savefig(f, format="png", dpi=110), binary=True)
+    return atomic_write(
+        path, lambda f: fig.savefig(f, format="png", dpi=110, metadata=metadata), binary=True
+    )
