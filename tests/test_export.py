@@ -363,6 +363,9 @@ def test_geojson_refuses_bad_bodies(tmp_path):
         )
     with pytest.raises(ValueError, match=r"latitude_deg = 95"):
         export.write_geojson(tmp_path / "x.geojson", SITE | {"latitude_deg": 95.0}, {}, PROVENANCE)
+    far = {"b": {"points_m": [[0.0, 0.0], [np.nan, 1.0], [0.0, 0.0], [9e6, 0.0]]}}
+    with pytest.raises(ValueError, match=r"points_m \(finite rows\)\[2, 0\] = 9000000.0 m"):
+        export.write_geojson(tmp_path / "x.geojson", SITE, far, PROVENANCE)
     with pytest.raises(ValueError, match="provenance"):
         export.write_geojson(tmp_path / "x.geojson", SITE, {}, {"x": float("nan")})
     assert not list(tmp_path.iterdir())

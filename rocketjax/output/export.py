@@ -24,7 +24,9 @@ from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
 from .geodesy import (
+    OFFSET_LIMIT_M,
     check_ellipse,
+    check_range,
     check_site,
     ellipse_ring_geodetic,
     ellipse_ring_ned,
@@ -119,6 +121,7 @@ def check_points(points_m, owner="points_m") -> tuple[np.ndarray, np.ndarray]:
         row = int(np.argwhere(np.isinf(pts))[0, 0])
         raise ValueError(f"{owner}[{row}] = {pts[row].tolist()} m is not finite (NaN skips a row)")
     keep = ~np.any(np.isnan(pts), axis=1)
+    check_range(f"{owner} (finite rows)", pts[keep], -OFFSET_LIMIT_M, OFFSET_LIMIT_M, "m")
     return pts[keep], np.flatnonzero(keep)
 
 
@@ -136,6 +139,8 @@ def check_bodies(bodies) -> dict:
         if unknown or "points_m" not in body:
             raise ValueError(f"bodies[{name!r}] has keys {sorted(body)}; allowed {_BODY_KEYS}")
         points, draws = check_points(body["points_m"], f"bodies[{name!r}].points_m")
+        if not isinstance(body.get("ellipses", {}), Mapping):
+            raise ValueError(f"bodies[{name!r}].ellipses must be a mapping of label -> ellipse")
         ellipses = {}
         for label, ellipse in body.get("ellipses", {}).items():
             _check_name(f"bodies[{name!r}] ellipse label", label)

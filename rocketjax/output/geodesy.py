@@ -28,15 +28,20 @@ MIN_RING_POINTS = 8
 
 
 def check_range(name: str, value, low: float, high: float, unit: str = "") -> np.ndarray:
-    """``value`` as a float array; ``ValueError`` naming ``name``, the value and the closed range
-    ``[low, high]`` unless every element is finite and inside it."""
+    """``value`` as a float array; ``ValueError`` naming ``name``, the value (for an array, its
+    first bad element and index) and the closed range ``[low, high]`` unless every element is
+    finite and inside it."""
     arr = np.asarray(value, dtype=float)
-    if not (np.all(np.isfinite(arr)) and np.all(arr >= low) and np.all(arr <= high)):
+    bad = ~(np.isfinite(arr) & (arr >= low) & (arr <= high))
+    if np.any(bad):
         unit_text = f" {unit}" if unit else ""
-        raise ValueError(
-            f"{name} = {arr.tolist()}{unit_text} is outside the allowed range "
-            f"[{low}, {high}]{unit_text}"
-        )
+        if arr.ndim == 0 or arr.size <= 3:
+            where = f"{name} = {arr.tolist()}{unit_text}"
+        else:
+            index = tuple(int(k) for k in np.argwhere(bad)[0])
+            where = f"{name}[{', '.join(map(str, index))}] = {arr[index]}{unit_text}"
+            where += f" (1st of {int(bad.sum())} bad values)"
+        raise ValueError(f"{where} is outside the allowed range [{low}, {high}]{unit_text}")
     return arr
 
 
