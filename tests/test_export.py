@@ -545,3 +545,13 @@ def test_export_modules_do_not_import_jax():
             elif isinstance(node, ast.ImportFrom):
                 names = [node.module or ""]
             assert not any(n.split(".")[0] in ("jax", "jaxlib", "equinox") for n in names), path
+
+
+def test_the_docs_example_runs(tmp_path, monkeypatch):
+    """The example of ``docs/exports.md`` runs and writes its four files."""
+    text = (Path(__file__).resolve().parents[1] / "docs" / "exports.md").read_text()
+    code = text.split("```python\n", 1)[1].split("```", 1)[0]
+    monkeypatch.chdir(tmp_path)
+    exec(compile(code, "docs/exports.md", "exec"), {})
+    names = ["draws.csv", "impacts.png", "ranges.geojson", "ranges.kml"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == names
