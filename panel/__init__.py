@@ -8,10 +8,12 @@ friction and base drag, producing Mach tables for the rocketjax dynamics.
 __version__ = "0.1.0"
 
 from . import drag as drag
-from .examples import basic_finner, paper_full_stack, paper_stage2
-from .geometry import Configuration, Cylinder, FinSet, NoseCone, Transition, build_mesh
+from .examples import basic_finner
+from .geometry import Configuration, build_mesh, check_panel_support
+from .shapes import Cylinder, FinSet, NoseCone, Transition
 from .solve import PanelSolution, solve_mach
 from .tables import (
+    DEFAULT_MACH,
     AeroTableData,
     build_table,
     centre_of_pressure_station,
@@ -22,6 +24,7 @@ from .tables import (
 
 __all__ = [
     "__version__",
+    "DEFAULT_MACH",
     "AeroTableData",
     "Configuration",
     "Cylinder",
@@ -32,10 +35,9 @@ __all__ = [
     "basic_finner",
     "build_mesh",
     "build_table",
+    "check_panel_support",
     "centre_of_pressure_station",
     "load_table",
-    "paper_full_stack",
-    "paper_stage2",
     "plot_tables",
     "save_table",
     "solve_mach",

@@ -13,14 +13,20 @@ The body is represented in each plane by the flat planform ``|s| < R(X)`` (Fig. 
 paper: the "equivalent cruciform model"), the fins by their exposed trapezoids
 ``R_root < |s| < R_root + span``. All panels are Woodward trapezoids with streamwise side
 edges and straight (possibly swept) leading and trailing edges.
+
+The body sections and fin sets are those of :mod:`.shapes` (the one geometry, shared with the
+rocketjax dynamics); :func:`check_panel_support` says up front what of it the panel method can
+solve.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
+
+from .shapes import BODY_SECTION_TYPES, Cylinder, FinSet, NoseCone, Transition
 
 __all__ = [
     "NoseCone",
@@ -30,111 +36,12 @@ __all__ = [
     "Configuration",
     "PanelMesh",
     "build_mesh",
+    "check_panel_support",
     "lateral_stations",
 ]
 
-
-@dataclass(frozen=True)
-class NoseCone:
-    """Pointed nose. ``length`` and ``base_diameter`` in m; ``shape`` is
-    ``"tangent_ogive"`` or ``"cone"``."""
-
-    length: float
-    base_diameter: float
-    shape: str = "tangent_ogive"
-
-    def __post_init__(self):
-        if self.shape not in ("tangent_ogive", "cone"):
-            raise ValueError(f"unknown nose shape {self.shape!r}")
-        if self.length <= 0 or self.base_diameter <= 0:
-            raise ValueError("nose length and diameter must be positive")
-
-    @property
-    def fore_diameter(self) -> float:
-        return 0.0
-
-    @property
-    def aft_diameter(self) -> float:
-        return self.base_diameter
-
-    def radius(self, x):
-        """Radius (m) at distance ``x`` (m) aft of the section's fore end."""
-        x = np.clip(np.asarray(x, float), 0.0, self.length)
-        rn, ln = 0.5 * self.base_diameter, self.length
-        if self.shape == "cone":
-            return rn * x / ln
-        rho = (rn * rn + ln * ln) / (2.0 * rn)
-        return np.sqrt(np.maximum(rho * rho - (ln - x) ** 2, 0.0)) + rn - rho
-
-
-@dataclass(frozen=True)
-class Cylinder:
-    """Constant-diameter body section; ``length``, ``diameter`` in m."""
-
-    length: float
-    diameter: float
-
-    @property
-    def fore_diameter(self) -> float:
-        return self.diameter
-
-    @property
-    def aft_diameter(self) -> float:
-        return self.diameter
-
-    def radius(self, x):
-        return np.full_like(np.asarray(x, float), 0.5 * self.diameter)
-
-
-@dataclass(frozen=True)
-class Transition:
-    """Conical frustum (flare if ``aft_diameter > fore_diameter``); all in m."""
-
-    length: float
-    fore_diameter: float
-    aft_diameter: float
-
-    def radius(self, x):
-        x = np.clip(np.asarray(x, float), 0.0, self.length)
-        return 0.5 * (
-            self.fore_diameter + (self.aft_diameter - self.fore_diameter) * x / self.length
-        )
-
-
-@dataclass(frozen=True)
-class FinSet:
-    """A set of ``count`` identical trapezoidal fins (only ``count == 4``, "+" cruciform in the
-    two mean planes, is supported by the panel method).
-
-    ``span`` is the exposed semispan (m, from the body surface), ``root_chord``/``tip_chord`` in
-    m, ``leading_edge_sweep`` in rad, ``leading_edge_station`` = station of the root leading
-    edge (m aft of the nose tip), ``thickness`` = maximum section thickness (m).
-    """
-
-    count: int
-    span: float
-    root_chord: float
-    tip_chord: float
-    leading_edge_sweep: float
-    leading_edge_station: float
-    thickness: float
-
-    def __post_init__(self):
-        if self.count != 4:
-            raise ValueError("the cruciform panel model needs 4 fins per set")
-
-    @property
-    def trailing_edge_station_root(self) -> float:
-        return self.leading_edge_station + self.root_chord
-
-    @property
-    def planform_area(self) -> float:
-        """Exposed planform area of ONE fin (m^2)."""
-        return 0.5 * (self.root_chord + self.tip_chord) * self.span
-
-    def chord(self, eta):
-        """Chord (m) at spanwise distance ``eta`` (m) from the root."""
-        return self.root_chord + (self.tip_chord - self.root_chord) * np.asarray(eta) / self.span
+#: Fins per set the cruciform panel model can solve.
+PANEL_FIN_COUNTS = (4,)
 
 
 @dataclass(frozen=True)
@@ -150,13 +57,21 @@ class Configuration:
     name: str = "configuration"
 
     def __post_init__(self):
+        owner = f"Configuration[{self.name}]"
+        for i, section in enumerate(self.sections):
+            if not isinstance(section, BODY_SECTION_TYPES):
+                raise ValueError(f"{owner}.sections[{i}] = {section!r} is not a body section")
+        for i, fin in enumerate(self.fin_sets):
+            if fin is not None and not isinstance(fin, FinSet):
+                raise ValueError(f"{owner}.fin_sets[{i}] = {fin!r} is not a FinSet or None")
         if not self.sections or not isinstance(self.sections[0], NoseCone):
-            raise ValueError("the first section must be a NoseCone")
-        for a, b in zip(self.sections[:-1], self.sections[1:], strict=True):
+            raise ValueError(f"{owner}.sections[0] must be a NoseCone")
+        for i, (a, b) in enumerate(zip(self.sections[:-1], self.sections[1:], strict=True)):
             if abs(a.aft_diameter - b.fore_diameter) > 1e-9:
-                raise ValueError("body sections must join with equal diameters")
-            if b.aft_diameter < b.fore_diameter - 1e-12:
-                raise ValueError("boattails (decreasing radius) are not supported")
+                raise ValueError(
+                    f"{owner}.sections[{i + 1}].fore_diameter = {b.fore_diameter} m does not "
+                    f"match the aft diameter {a.aft_diameter} m of the section ahead of it"
+                )
 
     # --- body of revolution -------------------------------------------------------------
     @property
@@ -232,13 +147,48 @@ class Configuration:
         """JSON-serialisable description (for table provenance)."""
 
         def d(obj):
-            return {"type": type(obj).__name__, **obj.__dict__}
+            return {"type": type(obj).__name__, **asdict(obj)}
 
         return {
             "name": self.name,
             "sections": [d(s) for s in self.sections],
             "fin_sets": [None if f is None else d(f) for f in self.fin_sets],
         }
+
+
+def check_panel_support(config: Configuration) -> None:
+    """Raise ``ValueError`` if ``config`` holds geometry the panel method cannot solve, before
+    any panel work: fin sets of other than 4 fins, boattails (decreasing radius), fin roots off a
+    constant-radius part of the body or beyond its base. The message names the item, its value
+    and what is allowed."""
+    owner = f"Configuration[{config.name}]"
+    for i, section in enumerate(config.sections):
+        if isinstance(section, Transition) and section.aft_diameter < section.fore_diameter:
+            raise ValueError(
+                f"{owner}.sections[{i}]: Transition.aft_diameter = {section.aft_diameter} m "
+                f"< fore_diameter = {section.fore_diameter} m: the panel method does not "
+                "support boattails (allowed: aft_diameter >= fore_diameter)"
+            )
+    for k, fin in config.active_fin_sets:
+        if fin.count not in PANEL_FIN_COUNTS:
+            raise ValueError(
+                f"{owner}.fin_sets[{k}]: FinSet.count = {fin.count}: the panel method supports "
+                f"4 fins (allowed: {', '.join(map(str, PANEL_FIN_COUNTS))})"
+            )
+        if fin.trailing_edge_station > config.length + 1e-9:
+            raise ValueError(
+                f"{owner}.fin_sets[{k}]: FinSet.trailing_edge_station = "
+                f"{fin.trailing_edge_station} m lies behind the body base at {config.length} m "
+                f"(allowed: <= {config.length} m)"
+            )
+        X = np.linspace(fin.leading_edge_station, fin.trailing_edge_station_root, 11)
+        R = config.radius(X)
+        if np.ptp(R) > 1e-9:
+            raise ValueError(
+                f"{owner}.fin_sets[{k}]: the fin root from {fin.leading_edge_station} m to "
+                f"{fin.trailing_edge_station_root} m spans body radii {R.min()}..{R.max()} m: "
+                "the panel method needs fin roots on a constant-radius part of the body"
+            )
 
 
 @dataclass
@@ -363,6 +313,7 @@ def build_mesh(
     ``panel_density`` scales the panel counts in both directions (1.0 = coarse; the shipped
     tables use 2.0); ``lateral_density`` (default: the same) overrides the lateral direction.
     """
+    check_panel_support(config)
     dens = float(panel_density)
     cuts = lateral_stations(config, dens if lateral_density is None else float(lateral_density))
     parts = []

@@ -51,9 +51,10 @@ import numpy as np
 
 from .buildup import configuration_coefficients
 from .drag import base_pressure_coefficient, body_pressure_drag, fin_pressure_drag, friction_factor
-from .geometry import Configuration, build_mesh
+from .geometry import Configuration, build_mesh, check_panel_support
 
 __all__ = [
+    "DEFAULT_MACH",
     "AeroTableData",
     "build_table",
     "save_table",
@@ -64,6 +65,15 @@ __all__ = [
 ]
 
 TRANSONIC_BAND = (0.85, 1.2)
+#: Default Mach grid: 0.1 ... 4.0, 40 points, denser through the transonic band.
+DEFAULT_MACH = np.unique(
+    np.round(
+        np.concatenate(
+            [np.arange(0.1, 0.85, 0.05), np.arange(0.85, 1.2, 0.05), np.arange(1.2, 4.01, 0.1)]
+        ),
+        6,
+    )
+)
 _ARRAYS = (
     "mach",
     "c_x0_pressure",
@@ -180,7 +190,11 @@ def build_table(
     more than 8 panel solutions are needed).
 
     **Returns:** :class:`AeroTableData`.
+
+    Geometry the panel method cannot solve (see :func:`.geometry.check_panel_support`) raises
+    ``ValueError`` before any panel work.
     """
+    check_panel_support(config)  # before any panel work
     t0 = time.time()
     mach = np.asarray(mach, float)
     if mach.ndim != 1 or np.any(np.diff(mach) <= 0) or mach[0] <= 0:

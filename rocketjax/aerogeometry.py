@@ -1,9 +1,10 @@
 """From a ``Rocket`` to the numpy panel method's geometry, and tables built from it.
 
 ``panel_configuration(rocket, k)`` gives flight configuration ``k`` as a
-``rocketjax_panel.Configuration`` (plain floats); every configuration lists all of the rocket's
-fin sets in ``Rocket.fin_sets`` order (stage 1 first), with ``None`` for the fin sets of stages
-that have separated, so every table has the same per-fin-set columns.
+``rocketjax_panel.Configuration`` holding the rocket's own geometry objects (the geometry is
+defined once, in ``rocketjax_panel.shapes``); every configuration lists all of the rocket's fin
+sets in ``Rocket.fin_sets`` order (stage 1 first), with ``None`` for the fin sets of stages that
+have separated, so every table has the same per-fin-set columns.
 """
 
 import dataclasses
@@ -11,50 +12,38 @@ import dataclasses
 import numpy as np
 
 from .aero import AeroTable
-from .geometry import Cylinder, NoseCone, Transition
 from .rocket import Rocket
 
 
 def panel_configuration(rocket: Rocket, configuration: int, name=None):
+    """Flight configuration ``configuration`` of ``rocket`` as a panel ``Configuration``."""
     import rocketjax_panel as rp
 
-    sections = []
-    for section in rocket.body_sections(configuration):
-        if isinstance(section, NoseCone):
-            sections.append(
-                rp.NoseCone(float(section.length), float(section.base_diameter), section.shape)
-            )
-        elif isinstance(section, Cylinder):
-            sections.append(rp.Cylinder(float(section.length), float(section.diameter)))
-        elif isinstance(section, Transition):
-            sections.append(
-                rp.Transition(
-                    float(section.length),
-                    float(section.fore_diameter),
-                    float(section.aft_diameter),
-                )
-            )
-    fin_sets = []
-    for fin, stage in zip(rocket.fin_sets, rocket.fin_set_stage(), strict=True):
-        if stage < configuration:
-            fin_sets.append(None)
-            continue
-        fin_sets.append(
-            rp.FinSet(
-                fin.count,
-                float(fin.span),
-                float(fin.root_chord),
-                float(fin.tip_chord),
-                float(fin.leading_edge_sweep),
-                float(fin.leading_edge_station),
-                float(fin.thickness),
-            )
-        )
+    fin_sets = tuple(
+        None if stage < configuration else fin
+        for fin, stage in zip(rocket.fin_sets, rocket.fin_set_stage(), strict=True)
+    )
     return rp.Configuration(
-        sections=tuple(sections),
-        fin_sets=tuple(fin_sets),
+        sections=rocket.body_sections(configuration),
+        fin_sets=fin_sets,
         name=name or f"configuration {configuration}",
     )
+
+
+def check_panel_support(rocket: Rocket) -> None:
+    """Raise ``ValueError`` (before any panel work) if any configuration of ``rocket`` holds
+    geometry the panel method cannot solve (see ``rocketjax_panel.check_panel_support``)."""
+    import rocketjax_panel as rp
+
+    for k in range(rocket.num_stages):
+        rp.check_panel_support(panel_configuration(rocket, k))
+
+
+def reference_geometry(rocket: Rocket):
+    """Reference area (m^2) and length (m) of the tables: the top stage's cross-section and
+    radius (the paper's Sect. 2.2 convention)."""
+    top_diameter = float(rocket.stages[-1].sections[0].base_diameter)
+    return np.pi * top_diameter**2 / 4, top_diameter / 2
 
 
 def to_aero_table(data) -> AeroTable:
@@ -63,6 +52,31 @@ def to_aero_table(data) -> AeroTable:
 
     names = [field.name for field in dataclasses.fields(AeroTable)]
     return AeroTable(**{n: jnp.asarray(np.asarray(getattr(data, n), dtype=float)) for n in names})
+
+
+def build_table_data(
+    rocket: Rocket,
+    configuration: int,
+    reference_station,
+    mach=None,
+    panel_density=2.0,
+    progress=True,
+    name=None,
+):
+    """Panel-method table (``rocketjax_panel.AeroTableData``) of one configuration of
+    ``rocket``, on the reference area and length of :func:`reference_geometry`."""
+    import rocketjax_panel as rp
+
+    area, length = reference_geometry(rocket)
+    return rp.build_table(
+        panel_configuration(rocket, configuration, name=name),
+        rp.DEFAULT_MACH if mach is None else mach,
+        reference_area=area,
+        reference_length=length,
+        reference_station=reference_station,
+        panel_density=panel_density,
+        progress=progress,
+    )
 
 
 def build_aero_table(
@@ -77,18 +91,9 @@ def build_aero_table(
     """Panel-method table of one configuration of ``rocket`` (reference area and length of the
     paper: the top stage's cross-section and radius); optionally saved as ``.npz``."""
     import rocketjax_panel as rp
-    from rocketjax_panel.__main__ import DEFAULT_MACH
 
-    top_diameter = float(rocket.stages[-1].sections[0].base_diameter)
-    mach = DEFAULT_MACH if mach is None else mach
-    data = rp.build_table(
-        panel_configuration(rocket, configuration),
-        mach,
-        reference_area=np.pi * top_diameter**2 / 4,
-        reference_length=top_diameter / 2,
-        reference_station=reference_station,
-        panel_density=panel_density,
-        progress=progress,
+    data = build_table_data(
+        rocket, configuration, reference_station, mach, panel_density, progress
     )
     if save_to is not None:
         rp.save_table(save_to, data)
@@ -97,6 +102,7 @@ def build_aero_table(
 
 def build_aero_tables(rocket: Rocket, reference_stations, **kwargs):
     """Panel-method tables of every configuration of ``rocket`` (tuple of ``AeroTable``)."""
+    check_panel_support(rocket)
     return tuple(
         build_aero_table(rocket, k, station, **kwargs)
         for k, station in zip(range(rocket.num_stages), reference_stations, strict=True)

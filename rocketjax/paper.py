@@ -30,9 +30,10 @@ import math
 import jax.numpy as jnp
 import numpy as np
 
+from .components import combine, fins, point_mass, solid_cylinder, tube
 from .constants import STANDARD_GRAVITY
 from .geometry import Cylinder, FinSet, NoseCone, Transition
-from .mass import MassProperties, combine
+from .mass import MassProperties
 from .mission import ExternalLoad, Launch, Mission, Timeline
 from .motor import SolidMotor
 from .rocket import Rocket, Stage
@@ -55,65 +56,24 @@ PAPER_REFERENCE_AREA = math.pi * 0.12**2 / 4
 PAPER_REFERENCE_LENGTH = 0.06
 
 
-def _solid_cylinder(mass, fore, aft, radius):
-    length = aft - fore
-    axial = 0.5 * mass * radius**2
-    transverse = mass * (3 * radius**2 + length**2) / 12
-    return MassProperties(
-        jnp.asarray(mass),
-        jnp.asarray(0.5 * (fore + aft)),
-        jnp.diag(jnp.array([axial, transverse, transverse])),
-    )
-
-
-def _tube(mass, fore, aft, radius):
-    """Thin-walled tube of mean ``radius``."""
-    length = aft - fore
-    axial = mass * radius**2
-    transverse = mass * (6 * radius**2 + length**2) / 12
-    return MassProperties(
-        jnp.asarray(mass),
-        jnp.asarray(0.5 * (fore + aft)),
-        jnp.diag(jnp.array([axial, transverse, transverse])),
-    )
-
-
-def _point(mass, station, radius=0.0):
-    """A compact part (closure, nozzle), modelled as a short solid cylinder."""
-    return _solid_cylinder(mass, station - 0.02, station + 0.02, radius)
-
-
-def _fins(mass, count, centroid_station, root_radius, span):
-    """``count`` flat fins of total ``mass``; centroid of each at ``root_radius + span/2``."""
-    arm = root_radius + 0.5 * span
-    # Each fin as a point mass at its centroid: axial I = m arm^2; transverse (averaged over the
-    # roll positions of a symmetric set) = m arm^2 / 2.
-    axial = mass * arm**2
-    return MassProperties(
-        jnp.asarray(mass),
-        jnp.asarray(centroid_station),
-        jnp.diag(jnp.array([axial, 0.5 * axial, 0.5 * axial])),
-    )
-
-
 def paper_mass_components():
     """Dry-structure components of each stage: {stage name: [(part name, MassProperties)]}."""
     stage2 = [
-        ("nose shell (tangent ogive, GFRP)", _tube(1.0, 0.10, 0.50, 0.045)),
-        ("payload and avionics", _solid_cylinder(11.0, 0.50, 1.10, 0.055)),
-        ("forward closure and igniter", _point(0.5, 1.17, 0.055)),
-        ("stage-2 motor case (aluminium)", _tube(5.0, 1.15, 2.85, 0.058)),
-        ("stage-2 nozzle and aft closure", _point(1.8, 2.90, 0.045)),
-        ("stage-2 fins (4, Al 4 mm) and fin can", _fins(1.5, 4, 2.80, 0.06, 0.15)),
-        ("stage-2 airframe tubes and couplers", _tube(1.5, 1.10, 3.00, 0.059)),
+        ("nose shell (tangent ogive, GFRP)", tube(1.0, 0.10, 0.50, 0.045)),
+        ("payload and avionics", solid_cylinder(11.0, 0.50, 1.10, 0.055)),
+        ("forward closure and igniter", point_mass(0.5, 1.17, 0.055)),
+        ("stage-2 motor case (aluminium)", tube(5.0, 1.15, 2.85, 0.058)),
+        ("stage-2 nozzle and aft closure", point_mass(1.8, 2.90, 0.045)),
+        ("stage-2 fins (4, Al 4 mm) and fin can", fins(1.5, 4, 2.80, 0.06, 0.15)),
+        ("stage-2 airframe tubes and couplers", tube(1.5, 1.10, 3.00, 0.059)),
     ]
     stage1 = [
-        ("interstage flare", _tube(3.0, 3.00, 3.20, 0.09)),
-        ("forward closure", _point(1.5, 3.20, 0.11)),
-        ("stage-1 motor case (steel)", _tube(9.0, 3.20, 3.90, 0.114)),
-        ("stage-1 nozzle and aft closure", _point(4.5, 3.93, 0.08)),
-        ("stage-1 fins (4, Al 6 mm) and fin can", _fins(4.0, 4, 3.87, 0.1175, 0.22)),
-        ("stage-1 airframe, rail lugs, harness", _tube(4.0, 3.20, 4.00, 0.116)),
+        ("interstage flare", tube(3.0, 3.00, 3.20, 0.09)),
+        ("forward closure", point_mass(1.5, 3.20, 0.11)),
+        ("stage-1 motor case (steel)", tube(9.0, 3.20, 3.90, 0.114)),
+        ("stage-1 nozzle and aft closure", point_mass(4.5, 3.93, 0.08)),
+        ("stage-1 fins (4, Al 6 mm) and fin can", fins(4.0, 4, 3.87, 0.1175, 0.22)),
+        ("stage-1 airframe, rail lugs, harness", tube(4.0, 3.20, 4.00, 0.116)),
     ]
     return {"stage 1": stage1, "stage 2": stage2}
 
@@ -179,10 +139,10 @@ def paper_rocket(
                 math.radians(24.4),
                 4.0 - 0.25 * stage1_fin_scale,
                 0.006,
-                cant1,
             ),
         ),
         name="stage 1",
+        fin_cants=[cant1],
     )
     stage2 = Stage(
         mass=float(s2.mass) + stage2_propellant,
@@ -201,8 +161,9 @@ def paper_rocket(
             nozzle_exit_diameter=0.08,
         ),
         sections=(NoseCone(0.5, 0.12, "tangent_ogive"), Cylinder(2.5, 0.12)),
-        fin_sets=(FinSet(4, 0.15, 0.15, 0.15, math.radians(45.0), 2.65, 0.004, cant2),),
+        fin_sets=(FinSet(4, 0.15, 0.15, 0.15, math.radians(45.0), 2.65, 0.004),),
         name="stage 2",
+        fin_cants=[cant2],
     )
     return Rocket((stage1, stage2))
 
@@ -215,7 +176,8 @@ def paper_timeline() -> Timeline:
 
 def paper_aero():
     """The shipped aerodynamic tables of the paper rocket (full stack, stage 2 alone), built by
-    ``python -m rocketjax_panel build-paper`` (see ``rocketjax/data``)."""
+    ``python -m rocketjax.io.tables examples/paper.toml --out rocketjax/data --plots`` (see
+    ``rocketjax/data``)."""
     from importlib import resources
 
     from .aero import load_aero_table

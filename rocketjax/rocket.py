@@ -6,6 +6,10 @@ is the top stage carrying the nose. Flight configuration ``k`` is the stack of s
 alone). The top stage's sections start at the nose tip (station 0) and each lower stage's sections
 continue aft. Every station (structure centre of mass, grain, nozzle exit, fins) is measured from
 the vehicle's nose tip, which is the same point in every configuration.
+
+The geometry (``Stage.sections``, ``Stage.fin_sets``: ``rocketjax.geometry`` objects) is static;
+the fin cants are a JAX leaf per stage, ``Stage.fin_cants`` (rad, one entry per fin set of the
+stage), so that ``vmap`` and ``grad`` reach them (``Rocket.cant_angles``, ``Rocket.with_cant``).
 """
 
 import equinox as eqx
@@ -14,7 +18,7 @@ import numpy as np
 from jaxtyping import Array, Float
 
 from ._validate import _concrete, check_nonnegative, check_positive, check_range
-from .geometry import MAX_CANT, Cylinder, FinSet, NoseCone, Transition, section_stations
+from .geometry import BODY_SECTION_TYPES, MAX_CANT, FinSet, NoseCone, section_stations
 from .mass import MassProperties, axisymmetric_inertia, combine
 from .motor import MAX_MISALIGNMENT, SolidMotor
 
@@ -29,7 +33,7 @@ def _inertia_tensor(value):
 
 
 class Stage(eqx.Module):
-    """One stage: its body sections, fin sets, dry structure and solid motor.
+    """One stage: its body sections, fin sets and their cants, dry structure and solid motor.
 
     **Arguments:**
     - ``mass``: stage mass at ignition, propellant included, kg.
@@ -37,17 +41,45 @@ class Stage(eqx.Module):
     - ``structure_inertia``: dry-structure inertia about its own centre of mass, body axes,
       kg m^2; a 3x3 tensor, or (I_xx, I_yy, I_zz), or (I_xx, I_yy) for axisymmetric.
     - ``motor``: the stage's ``SolidMotor``.
-    - ``sections``: body sections of this stage, fore to aft (the top stage starts with a nose).
-    - ``fin_sets``: this stage's fin sets.
+    - ``sections``: body sections of this stage, fore to aft (the top stage starts with a nose);
+      static.
+    - ``fin_sets``: this stage's ``FinSet`` objects; static.
+    - ``name``: static label used in messages.
+    - ``fin_cants``: cant of each fin set (rad, shape (len(fin_sets),), |cant| <= 10 deg;
+      default 0). Positive cant is the sense that rolls the isolated fin set in the positive
+      sense about +x_b (right-handed about the nose-pointing axis).
     """
 
-    mass: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    structure_centre_of_mass: Float[Array, ""] = eqx.field(converter=jnp.asarray)
-    structure_inertia: Float[Array, "3 3"] = eqx.field(converter=_inertia_tensor)
+    mass: Float[Array, ""]
+    structure_centre_of_mass: Float[Array, ""]
+    structure_inertia: Float[Array, "3 3"]
     motor: SolidMotor
-    sections: tuple = ()
-    fin_sets: tuple = ()
-    name: str = eqx.field(static=True, default="stage")
+    sections: tuple = eqx.field(static=True)
+    fin_sets: tuple = eqx.field(static=True)
+    name: str = eqx.field(static=True)
+    fin_cants: Float[Array, " n"]
+
+    def __init__(
+        self,
+        mass,
+        structure_centre_of_mass,
+        structure_inertia,
+        motor,
+        sections=(),
+        fin_sets=(),
+        name="stage",
+        fin_cants=None,
+    ):
+        self.mass = jnp.asarray(mass)
+        self.structure_centre_of_mass = jnp.asarray(structure_centre_of_mass)
+        self.structure_inertia = _inertia_tensor(structure_inertia)
+        self.motor = motor
+        self.sections = tuple(sections)
+        self.fin_sets = tuple(fin_sets)
+        self.name = name
+        if fin_cants is None:
+            fin_cants = jnp.zeros((len(self.fin_sets),))
+        self.fin_cants = jnp.atleast_1d(jnp.asarray(fin_cants, dtype=float))
 
     def __check_init__(self):
         owner = f"Stage[{self.name}]"
@@ -78,11 +110,17 @@ class Stage(eqx.Module):
                     "the triangle inequality (no physical body has them)"
                 )
         for i, section in enumerate(self.sections):
-            if not isinstance(section, (NoseCone, Cylinder, Transition)):
+            if not isinstance(section, BODY_SECTION_TYPES):
                 raise ValueError(f"{owner}.sections[{i}] = {section!r} is not a body section")
         for i, fin_set in enumerate(self.fin_sets):
             if not isinstance(fin_set, FinSet):
                 raise ValueError(f"{owner}.fin_sets[{i}] = {fin_set!r} is not a FinSet")
+        if self.fin_cants.shape != (len(self.fin_sets),):
+            raise ValueError(
+                f"{owner}.fin_cants has shape {self.fin_cants.shape}; the stage has "
+                f"{len(self.fin_sets)} fin sets, so the shape must be ({len(self.fin_sets)},)"
+            )
+        check_range(owner, "fin_cants", self.fin_cants, -MAX_CANT, MAX_CANT, unit="rad")
 
     @property
     def structure_mass(self):
@@ -142,10 +180,10 @@ class Rocket(eqx.Module):
                 ("structure_centre_of_mass", stage.structure_centre_of_mass),
                 ("motor.grain_station", stage.motor.grain_station),
                 ("motor.nozzle_exit_station", stage.motor.nozzle_exit_station),
-            ] + [
-                (f"fin_sets[{j}].leading_edge_station", f.leading_edge_station)
-                for j, f in enumerate(stage.fin_sets)
             ]
+            for j, f in enumerate(stage.fin_sets):
+                checks.append((f"fin_sets[{j}].leading_edge_station", f.leading_edge_station))
+                checks.append((f"fin_sets[{j}].trailing_edge_station", f.trailing_edge_station))
             for field, value in checks:
                 v = _concrete(value)
                 if v is not None and not (fore - 1e-9 <= v <= aft + 1e-9):
@@ -169,9 +207,7 @@ class Rocket(eqx.Module):
 
     def cant_angles(self):
         """Cant of every fin set (rad), shape (n_fin_sets,)."""
-        if not self.fin_sets:
-            return jnp.zeros((0,))
-        return jnp.stack([f.cant for f in self.fin_sets])
+        return jnp.concatenate([stage.fin_cants for stage in self.stages])
 
     def body_sections(self, configuration: int) -> tuple:
         """Body sections of configuration ``configuration``, nose first."""
@@ -185,9 +221,10 @@ class Rocket(eqx.Module):
     def length(self, configuration: int = 0):
         """Length of configuration ``configuration`` from the nose tip to its base, m."""
         _, end = section_stations(self.body_sections(configuration))
-        return end
+        return jnp.asarray(end)
 
     def base_diameter(self, configuration: int = 0):
+        """Aft diameter of configuration ``configuration``'s last body section, m."""
         return self.body_sections(configuration)[-1].aft_diameter
 
     def mass_properties(self, configuration: int, propellant_masses) -> MassProperties:
@@ -202,7 +239,8 @@ class Rocket(eqx.Module):
 
     def with_cant(self, cant_angles):
         """A copy with the fin-set cants replaced (rad, shape (n_fin_sets,)). Concrete values
-        are range-checked as ``FinSet.cant`` is (``equinox.tree_at`` skips ``__check_init__``)."""
+        are range-checked as ``Stage.fin_cants`` is (``equinox.tree_at`` skips
+        ``__check_init__``)."""
         cant_angles = jnp.asarray(cant_angles)  # also stacks a list of traced scalars
         n_fin_sets = len(self.fin_sets)
         shape = cant_angles.shape
@@ -217,11 +255,11 @@ class Rocket(eqx.Module):
         rocket = self
         index = 0
         for k, stage in enumerate(self.stages):
-            for j in range(len(stage.fin_sets)):
-                rocket = eqx.tree_at(
-                    lambda r, k=k, j=j: r.stages[k].fin_sets[j].cant, rocket, cant_angles[index]
-                )
-                index += 1
+            n = len(stage.fin_sets)
+            rocket = eqx.tree_at(
+                lambda r, k=k: r.stages[k].fin_cants, rocket, cant_angles[index : index + n]
+            )
+            index += n
         return rocket
 
     def with_misalignment(self, stage: int, angle, azimuth):

@@ -56,7 +56,7 @@ def _fin(**overrides):
         (lambda: _fin(root_chord=-0.1), r"FinSet\.root_chord = -0\.1 m is outside"),
         (lambda: _fin(tip_chord=-0.01), r"FinSet\.tip_chord = -0\.01 m"),
         (lambda: _fin(span=0.0), r"FinSet\.span = 0\.0 m"),
-        (lambda: _fin(cant=math.radians(10.5)), r"FinSet\.cant = 0\.183.* \[-0\.174"),
+        (lambda: _fin(thickness=0.2), r"FinSet\.thickness = 0\.2 m is outside .*0\.15\)"),
         (lambda: _fin(count=2), r"FinSet\.count = 2"),
         (lambda: rj.NoseCone(0.5, 0.12, "parabolic"), r"NoseCone\.shape = 'parabolic'"),
         (lambda: rj.Cylinder(-1.0, 0.1), r"Cylinder\.length = -1\.0 m"),
@@ -105,6 +105,25 @@ def test_bad_stage_masses_raise():
             motor=motor,
             name="s2",
         )
+
+
+def test_fin_cants_are_checked_per_stage():
+    good = paper.paper_rocket()
+    stage2 = good.stages[1]
+    kwargs = dict(
+        mass=stage2.mass,
+        structure_centre_of_mass=1.4,
+        structure_inertia=stage2.structure_inertia,
+        motor=stage2.motor,
+        sections=stage2.sections,
+        fin_sets=stage2.fin_sets,
+        name="s2",
+    )
+    with pytest.raises(ValueError, match=r"Stage\[s2\]\.fin_cants = \[0\.183.* \[-0\.174"):
+        rj.Stage(**kwargs, fin_cants=[math.radians(10.5)])
+    with pytest.raises(ValueError, match=r"fin_cants has shape \(2,\); .* must be \(1,\)"):
+        rj.Stage(**kwargs, fin_cants=[0.0, 0.0])
+    assert rj.Stage(**kwargs).fin_cants.shape == (1,)  # default: no cant
 
 
 def test_inconsistent_layout_raises():

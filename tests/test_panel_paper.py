@@ -5,8 +5,21 @@ import math
 import numpy as np
 import pytest
 import rocketjax_panel as rp
-from rocketjax_panel.examples import PAPER_REFERENCE_AREA as S_REF
-from rocketjax_panel.examples import PAPER_REFERENCE_LENGTH as L_REF
+
+from rocketjax import paper
+from rocketjax.aerogeometry import panel_configuration
+
+S_REF = paper.PAPER_REFERENCE_AREA
+L_REF = paper.PAPER_REFERENCE_LENGTH
+
+
+def paper_full_stack():
+    """The paper geometry is defined once, in rocketjax.paper; the panel method gets it here."""
+    return panel_configuration(paper.paper_rocket(), 0, name="paper_full_stack")
+
+
+def paper_stage2():
+    return panel_configuration(paper.paper_rocket(), 1, name="paper_stage2")
 
 
 def barrowman(cfg, mach):
@@ -53,8 +66,8 @@ def barrowman(cfg, mach):
 def low_speed():
     out = {}
     for name, cfg, x_ref in (
-        ("full", rp.paper_full_stack(), 2.65),
-        ("stage2", rp.paper_stage2(), 1.75),
+        ("full", paper_full_stack(), 2.65),
+        ("stage2", paper_stage2(), 1.75),
     ):
         r = _richardson(cfg, 0.3, 2.0, x_ref)  # as in the tables
         out[name] = (r["cna"], r["xcp"], barrowman(cfg, 0.3))
@@ -87,8 +100,8 @@ def test_barrowman_normal_force_stage2(low_speed):
 def roll_tables():
     mach = np.array([0.5, 1.3, 1.5, 1.8, 2.0])
     kw = dict(reference_area=S_REF, reference_length=L_REF, panel_density=1.0, progress=False)
-    full = rp.build_table(rp.paper_full_stack(), mach, reference_station=2.65, **kw)
-    s2 = rp.build_table(rp.paper_stage2(), mach, reference_station=1.75, **kw)
+    full = rp.build_table(paper_full_stack(), mach, reference_station=2.65, **kw)
+    s2 = rp.build_table(paper_stage2(), mach, reference_station=1.75, **kw)
     return mach, full, s2
 
 
@@ -123,7 +136,7 @@ def test_convergence_stage2(mach):
     # the tables' Richardson estimate from densities (1, 2) vs (1.41, 2.83): panel count
     # doubles; every coefficient within 1 % (measured <= 0.9 %; C_m_alpha about 1.75 m, a
     # small difference of moments, moves 1.25 % at M 2 while the CP moves 0.4 %)
-    cfg = rp.paper_stage2()
+    cfg = paper_stage2()
     a, b = _richardson(cfg, mach, 2.0, 1.75), _richardson(cfg, mach, 2.83, 1.75)
     for k in ("cna", "xcp", "cmq", "clp", "cld1", "cxi1"):
         assert b[k] == pytest.approx(a[k], rel=0.01), k
@@ -135,7 +148,7 @@ def test_convergence_full_stack_supersonic():
     # +0.21 % (flat body image before issue 3: 3.8 % CN_alpha, 2 % C_mq; the flat flare /
     # stage-1 body panels carried the slowly converging part of the alpha load, now carried by
     # the doublet body). C_l_delta2 (-7 near the roll reversal) moves 7.5 %, not gated.
-    cfg = rp.paper_full_stack()
+    cfg = paper_full_stack()
     a, b = _richardson(cfg, 2.0, 2.0, 2.65), _richardson(cfg, 2.0, 2.83, 2.65)
     for k in ("cna", "cmq", "clp", "cld0"):
         assert b[k] == pytest.approx(a[k], rel=0.01), k

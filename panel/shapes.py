@@ -1,0 +1,333 @@
+"""The one geometry of a finned body of revolution: body sections and fin sets.
+
+These classes are the single definition of the external geometry: the rocketjax dynamics
+(``rocketjax.geometry`` re-exports them) and the panel method use the same objects, with the same
+checks. They are frozen dataclasses of plain floats (hashable, so they can be static fields of an
+``equinox.Module``); nothing here imports JAX.
+
+Frames and units (SI): lengths in m, angles in rad. A section's local coordinate ``x`` runs aft
+from its fore end; stations of a whole vehicle are measured in m aft of the nose tip. Every body
+section has the same interface: ``length``, ``fore_diameter``, ``aft_diameter``, ``volume``,
+``surface_area`` (lateral, ends excluded) and ``radius(x)``.
+
+The geometry allows what is physical (3-8 fins, boattails); what the panel method can solve is
+narrower and is checked up front by :func:`rocketjax_panel.geometry.check_panel_support`.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = [
+    "NOSE_SHAPES",
+    "MIN_FINS",
+    "MAX_FINS",
+    "MAX_SWEEP",
+    "NoseCone",
+    "Cylinder",
+    "Transition",
+    "FinSet",
+    "BODY_SECTION_TYPES",
+    "check_value",
+]
+
+#: Nose shapes the geometry (and the panel method) knows.
+NOSE_SHAPES = ("tangent_ogive", "cone")
+#: Allowed number of fins per set.
+MIN_FINS, MAX_FINS = 3, 8
+#: Leading-edge sweep limit, rad (80 deg, open).
+MAX_SWEEP = math.radians(80.0)
+
+
+def check_value(
+    owner: str,
+    field: str,
+    value,
+    low: float = -math.inf,
+    high: float = math.inf,
+    *,
+    low_open: bool = False,
+    high_open: bool = False,
+    unit: str = "",
+) -> float:
+    """Return ``float(value)``; raise ``ValueError`` naming ``owner.field``, the value and the
+    allowed range if it is not a finite number inside ``[low, high]`` (ends open on request)."""
+    unit_text = f" {unit}" if unit else ""
+    lo, hi = ("(" if low_open else "["), (")" if high_open else "]")
+    allowed = f"{lo}{low}, {high}{hi}{unit_text}"
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        if not (isinstance(value, np.ndarray) and value.shape == ()):
+            raise ValueError(
+                f"{owner}.{field} = {value!r} is not a number; allowed range {allowed}"
+            )
+    v = float(value)
+    bad_low = v <= low if low_open else v < low
+    bad_high = v >= high if high_open else v > high
+    if not math.isfinite(v) or bad_low or bad_high:
+        raise ValueError(
+            f"{owner}.{field} = {v}{unit_text} is outside the allowed range {allowed}"
+        )
+    return v
+
+
+def _set(obj, name, value):
+    object.__setattr__(obj, name, value)
+
+
+def _simpson(f, a: float, b: float, n: int = 2000) -> float:
+    x = np.linspace(a, b, n + 1)
+    w = np.ones(n + 1)
+    w[1:-1:2], w[2:-1:2] = 4.0, 2.0
+    return float((b - a) / (3.0 * n) * np.sum(w * f(x)))
+
+
+@dataclass(frozen=True)
+class NoseCone:
+    """Pointed nose of ``length`` (m) ending in ``base_diameter`` (m); ``shape`` is
+    ``"tangent_ogive"`` or ``"cone"``."""
+
+    length: float
+    base_diameter: float
+    shape: str = "tangent_ogive"
+
+    def __post_init__(self):
+        _set(
+            self,
+            "length",
+            check_value("NoseCone", "length", self.length, 0.0, low_open=True, unit="m"),
+        )
+        _set(
+            self,
+            "base_diameter",
+            check_value(
+                "NoseCone", "base_diameter", self.base_diameter, 0.0, low_open=True, unit="m"
+            ),
+        )
+        if self.shape not in NOSE_SHAPES:
+            raise ValueError(f"NoseCone.shape = {self.shape!r}; allowed: {NOSE_SHAPES}")
+
+    @property
+    def fore_diameter(self) -> float:
+        return 0.0
+
+    @property
+    def aft_diameter(self) -> float:
+        return self.base_diameter
+
+    def radius(self, x):
+        """Radius (m) at ``x`` (m aft of the nose tip; clipped to the section)."""
+        x = np.clip(np.asarray(x, float), 0.0, self.length)
+        rn, ln = 0.5 * self.base_diameter, self.length
+        if self.shape == "cone":
+            return rn * x / ln
+        rho = (rn * rn + ln * ln) / (2.0 * rn)
+        return np.sqrt(np.maximum(rho * rho - (ln - x) ** 2, 0.0)) + rn - rho
+
+    @property
+    def volume(self) -> float:
+        """Enclosed volume, m^3."""
+        rn, ln = 0.5 * self.base_diameter, self.length
+        if self.shape == "cone":
+            return math.pi * rn * rn * ln / 3.0
+        return _simpson(lambda x: math.pi * self.radius(x) ** 2, 0.0, ln)
+
+    @property
+    def surface_area(self) -> float:
+        """Lateral (wetted) area, base excluded, m^2."""
+        rn, ln = 0.5 * self.base_diameter, self.length
+        if self.shape == "cone":
+            return math.pi * rn * math.hypot(rn, ln)
+        # tangent ogive: arc of a circle of radius rho; dR/dx = (ln - x) / (R + rho - rn)
+        rho = (rn * rn + ln * ln) / (2.0 * rn)
+
+        def integrand(x):
+            r = self.radius(x)
+            return 2.0 * math.pi * r * rho / (r + rho - rn)
+
+        return _simpson(integrand, 0.0, ln)
+
+
+@dataclass(frozen=True)
+class Cylinder:
+    """Constant-diameter body section: ``length`` and ``diameter`` in m."""
+
+    length: float
+    diameter: float
+
+    def __post_init__(self):
+        _set(
+            self,
+            "length",
+            check_value("Cylinder", "length", self.length, 0.0, low_open=True, unit="m"),
+        )
+        _set(
+            self,
+            "diameter",
+            check_value("Cylinder", "diameter", self.diameter, 0.0, low_open=True, unit="m"),
+        )
+
+    @property
+    def fore_diameter(self) -> float:
+        return self.diameter
+
+    @property
+    def aft_diameter(self) -> float:
+        return self.diameter
+
+    def radius(self, x):
+        """Radius (m) at ``x`` (m aft of the section's fore end)."""
+        return np.full_like(np.asarray(x, float), 0.5 * self.diameter)
+
+    @property
+    def volume(self) -> float:
+        """m^3."""
+        return math.pi * 0.25 * self.diameter**2 * self.length
+
+    @property
+    def surface_area(self) -> float:
+        """Lateral area, m^2."""
+        return math.pi * self.diameter * self.length
+
+
+@dataclass(frozen=True)
+class Transition:
+    """Conical frustum from ``fore_diameter`` to ``aft_diameter`` over ``length`` (all m): a
+    flare if the aft diameter is larger, a boattail if it is smaller."""
+
+    length: float
+    fore_diameter: float
+    aft_diameter: float
+
+    def __post_init__(self):
+        for name in ("length", "fore_diameter", "aft_diameter"):
+            value = getattr(self, name)
+            _set(self, name, check_value("Transition", name, value, 0.0, low_open=True, unit="m"))
+
+    def radius(self, x):
+        """Radius (m) at ``x`` (m aft of the section's fore end)."""
+        x = np.clip(np.asarray(x, float), 0.0, self.length)
+        return 0.5 * (
+            self.fore_diameter + (self.aft_diameter - self.fore_diameter) * x / self.length
+        )
+
+    @property
+    def volume(self) -> float:
+        """m^3."""
+        r1, r2 = 0.5 * self.fore_diameter, 0.5 * self.aft_diameter
+        return math.pi * self.length * (r1 * r1 + r1 * r2 + r2 * r2) / 3.0
+
+    @property
+    def surface_area(self) -> float:
+        """Lateral area, m^2."""
+        r1, r2 = 0.5 * self.fore_diameter, 0.5 * self.aft_diameter
+        return math.pi * (r1 + r2) * math.hypot(r2 - r1, self.length)
+
+
+BODY_SECTION_TYPES = (NoseCone, Cylinder, Transition)
+
+
+@dataclass(frozen=True)
+class FinSet:
+    """A set of ``count`` identical flat trapezoidal fins spaced evenly in roll.
+
+    **Arguments:**
+    - ``count``: number of fins, an integer in [3, 8] (the panel method solves 4 only).
+    - ``span``: exposed semispan from the body surface to the tip, m (> 0).
+    - ``root_chord`` (> 0), ``tip_chord`` (>= 0; 0 for a delta): m.
+    - ``leading_edge_sweep``: sweep of the leading edge, rad, in [0, 80 deg).
+    - ``leading_edge_station``: root leading edge, m aft of the nose tip (>= 0).
+    - ``thickness``: maximum section thickness, m, in (0, root_chord).
+
+    The cant angle is not geometry: it is a JAX leaf of the stage (``Stage.fin_cants``), so that
+    it can be batched and differentiated while the geometry stays static.
+    """
+
+    count: int
+    span: float
+    root_chord: float
+    tip_chord: float
+    leading_edge_sweep: float
+    leading_edge_station: float
+    thickness: float = 0.005
+
+    def __post_init__(self):
+        count = self.count
+        if isinstance(count, bool) or not isinstance(count, (int, np.integer)):
+            raise ValueError(
+                f"FinSet.count = {count!r} is not an integer; allowed: an integer in "
+                f"[{MIN_FINS}, {MAX_FINS}]"
+            )
+        if not MIN_FINS <= count <= MAX_FINS:
+            raise ValueError(
+                f"FinSet.count = {count} is outside the allowed range [{MIN_FINS}, {MAX_FINS}]"
+            )
+        _set(self, "count", int(count))
+
+        def positive(name):
+            value = check_value("FinSet", name, getattr(self, name), 0.0, low_open=True, unit="m")
+            _set(self, name, value)
+
+        positive("span")
+        positive("root_chord")
+        _set(self, "tip_chord", check_value("FinSet", "tip_chord", self.tip_chord, 0.0, unit="m"))
+        _set(
+            self,
+            "leading_edge_sweep",
+            check_value(
+                "FinSet",
+                "leading_edge_sweep",
+                self.leading_edge_sweep,
+                0.0,
+                MAX_SWEEP,
+                high_open=True,
+                unit="rad",
+            ),
+        )
+        _set(
+            self,
+            "leading_edge_station",
+            check_value(
+                "FinSet", "leading_edge_station", self.leading_edge_station, 0.0, unit="m"
+            ),
+        )
+        _set(
+            self,
+            "thickness",
+            check_value(
+                "FinSet",
+                "thickness",
+                self.thickness,
+                0.0,
+                self.root_chord,
+                low_open=True,
+                high_open=True,
+                unit="m",
+            ),
+        )
+
+    @property
+    def trailing_edge_station_root(self) -> float:
+        """Station of the root trailing edge, m."""
+        return self.leading_edge_station + self.root_chord
+
+    @property
+    def tip_leading_edge_station(self) -> float:
+        """Station of the tip leading edge, m."""
+        return self.leading_edge_station + self.span * math.tan(self.leading_edge_sweep)
+
+    @property
+    def trailing_edge_station(self) -> float:
+        """Station of the aftmost point of the fin (root or tip trailing edge), m."""
+        return max(self.trailing_edge_station_root, self.tip_leading_edge_station + self.tip_chord)
+
+    @property
+    def planform_area(self) -> float:
+        """Exposed planform area of ONE fin, m^2."""
+        return 0.5 * (self.root_chord + self.tip_chord) * self.span
+
+    def chord(self, eta):
+        """Chord (m) at spanwise distance ``eta`` (m) from the root."""
+        return self.root_chord + (self.tip_chord - self.root_chord) * np.asarray(eta) / self.span
