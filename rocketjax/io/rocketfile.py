@@ -395,13 +395,7 @@ def _aero(t: Table, rocket: Rocket, base: Path) -> AeroSpec:
             raise t.error(
                 "tables", f"has {len(tables)} entries", f"{n}, one per flight configuration"
             )
-        resolved = []
-        for i, name in enumerate(tables):
-            path = _resolve(name, base)
-            if not path.is_file():
-                raise t.error_at(f"{t.path}.tables[{i}]", name, "is not a file", "a .npz table")
-            resolved.append(str(path))
-        resolved = tuple(resolved)
+        resolved = tuple(str(_resolve(name, base)) for name in tables)
     return AeroSpec(resolved, build, tuple(stations), density, tuple(mach) or None)
 
 
@@ -491,6 +485,13 @@ def load_rocket_file(path, *, aero: bool = True, progress: bool = True, cache_di
         uncertainty = load_uncertainty_file(_resolve(unc_file, path.parent), skeleton)
     else:
         uncertainty = parse_uncertainty(entries, skeleton)
+    if aero and spec.tables is not None:
+        for i, source in enumerate(spec.tables):
+            if not Path(source).is_file():
+                raise RocketFileError(
+                    f"{path}: aero.tables[{i}] = {source!r} is not a file (allowed: an .npz "
+                    "table; a relative path is relative to the rocket file's folder)"
+                )
     tables, sources = None, ()
     if aero and spec.tables is not None:
         tables = []
