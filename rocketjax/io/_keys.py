@@ -44,6 +44,11 @@ class Table:
             f"{self.file}: {key} = {_fmt(value)} {problem} (allowed: {allowed})"
         )
 
+    def out_of_range(self, key: str, value, allowed: str) -> RocketFileError:
+        return RocketFileError(
+            f"{self.file}: {key} = {_fmt(value)} is outside the allowed range {allowed}"
+        )
+
     def error(self, name: str, problem: str, allowed: str) -> RocketFileError:
         return self.error_at(self.key(name), self.data.get(name), problem, allowed)
 
@@ -90,7 +95,7 @@ class Table:
         bad_low = v <= low if low_open else v < low
         bad_high = v >= high if high_open else v > high
         if not math.isfinite(v) or bad_low or bad_high:
-            raise self.error_at(key, value, "is outside the allowed range", allowed)
+            raise self.out_of_range(key, value, allowed)
         return v
 
     def numbers(
@@ -133,7 +138,7 @@ class Table:
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.error(name, "is not an integer", allowed)
         if not low <= value <= high:
-            raise self.error(name, "is outside the allowed range", allowed)
+            raise self.out_of_range(self.key(name), value, f"[{low}, {high}]")
         return value
 
     def string(self, name: str, default=None, *, choices=None) -> str:

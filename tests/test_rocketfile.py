@@ -1,0 +1,335 @@
+"""Rocket files: the paper file is the paper mission, the examples fly, bad files fail early."""
+
+import math
+import re
+import shutil
+from pathlib import Path
+
+import jax
+import numpy as np
+import pytest
+
+import rocketjax as rj
+from rocketjax import paper
+from rocketjax.io import RocketFileError, aerocache, load_rocket_file, load_uncertainty_file
+
+EXAMPLES = Path(__file__).resolve().parent.parent / "examples"
+
+
+def test_paper_file_is_paper_mission():
+    loaded = load_rocket_file(EXAMPLES / "paper.toml")
+    reference = paper.paper_mission()
+    leaves, treedef = jax.tree_util.tree_flatten(loaded.mission)
+    ref_leaves, ref_treedef = jax.tree_util.tree_flatten(reference)
+    assert treedef == ref_treedef  # same structure and static fields (geometry, names)
+    assert len(leaves) == len(ref_leaves) > 50
+    for a, b in zip(leaves, ref_leaves, strict=True):
+        a, b = np.asarray(a), np.asarray(b)
+        assert a.shape == b.shape
+        # the file builds the same components with the same helpers: equal to round-off
+        np.testing.assert_allclose(a, b, rtol=1e-12, atol=0.0)
+    assert loaded.name == "paper" and len(loaded.sha256) == 64
+    assert loaded.uncertainty == [
+        {
+            "name": "thrust misalignment",
+            "path": "misalignment",
+            "distribution": "misalignment",
+            "std": [math.radians(0.1)] * 2,
+            "azimuth_low": 0.0,
+            "azimuth_high": math.pi,
+            "relative": False,
+        }
+    ]
+
+
+# --- the examples fly -------------------------------------------------------------------------
+
+#: Coarse solver for the example flights: they check plausibility, not digits.
+_OPTIONS = rj.SolverOptions(rtol=1e-6, atol=1e-6)
+
+
+@pytest.fixture(scope="module")
+def fly():
+    compiled = jax.jit(rj.simulate, static_argnums=2)
+
+    def run(mission, n=201):
+        ts = np.linspace(0.0, float(mission.timeline.release_time), n)
+        return compiled(mission, ts, _OPTIONS)
+
+    return run
+
+
+def _static_margins(mission):
+    """Static margin (calibres of each configuration's base diameter) at ignition of every
+    configuration, at the lowest table Mach number."""
+    rocket = mission.rocket
+    full = [s.motor.propellant_mass for s in rocket.stages]
+    margins = []
+    for k, table in enumerate(mission.aero):
+        centre = float(rocket.mass_properties(k, full).centre_of_mass)
+        pressure = float(table.centre_of_pressure()[0])
+        margins.append((pressure - centre) / float(rocket.base_diameter(k)))
+    return margins
+
+
+@pytest.mark.parametrize(
+    "name, apogee_range_m",
+    [
+        # RocketPy's Calisto reaches ~3.3 km above the pad with the M1670's real thrust curve
+        ("single_stage", (2000.0, 5000.0)),
+        # the made-up three-stage rocket: a ~100 km class sounding rocket
+        ("three_stage", (30_000.0, 300_000.0)),
+    ],
+)
+def test_example_loads_and_flies(fly, name, apogee_range_m):
+    loaded = load_rocket_file(EXAMPLES / f"{name}.toml")
+    mission = loaded.mission
+    assert all(m > 0.5 for m in _static_margins(mission)), _static_margins(mission)
+    flight = fly(mission)
+    flight.check()
+    assert np.all(np.isfinite(np.asarray(flight.state)))
+    altitude = np.asarray(flight.altitude)
+    assert apogee_range_m[0] < altitude.max() < apogee_range_m[1]
+    assert np.all(altitude[1:] > -1.0)  # never below the pad before release
+    assert float(flight.mass[-1]) < float(flight.mass[0])
+
+
+# --- bad files --------------------------------------------------------------------------------
+
+
+def _write(tmp_path, text, name="rocket.toml"):
+    path = tmp_path / name
+    path.write_text(text)
+    return path
+
+
+def _single_stage():
+    return (EXAMPLES / "single_stage.toml").read_text()
+
+
+def _edit(text, old, new, count=1):
+    assert text.count(old) >= count, old
+    return text.replace(old, new, count)
+
+
+_BUILD = ('tables = ["tables/single_stage_0.npz"]', "build = true")
+
+
+@pytest.mark.parametrize(
+    "edit, pattern",
+    [
+        (("burn_time_s = 3.9\n", ""), r"stage\[0\]\.motor\.burn_time_s is missing"),
+        (
+            ("rail_length_m = 5.2", "rail_length_m = 5.2\ncolour = 'red'"),
+            r"launch\.colour = 'red' is an unknown key",
+        ),
+        (
+            ("length_m = 1.97471", "length_m = -0.5"),
+            r"stage\[0\]\.section\[1\]\.length_m = -0\.5 is outside the allowed range \(0, inf\]",
+        ),
+        (
+            ("cant_deg = 0.0", "cant_deg = 20.0"),
+            r"stage\[0\]\.fins\[0\]\.cant_deg = 20\.0 is outside the allowed range "
+            r"\[-10, 10\] deg",
+        ),
+        (
+            ("leading_edge_m = 2.32756", "leading_edge_m = 2.45"),
+            r"stage\[0\]\.fins\[0\]\.leading_edge_m = 2\.45 puts the fins at 2\.45\.\.2\.57 m, "
+            r"outside stage\[0\] \(0\.\.2\.533 m\) \(allowed: \[0, 2\.413",
+        ),
+        (("thrust_n = 1545.128", 'thrust_n = "lots"'), r"thrust_n = 'lots' is not a number"),
+        (
+            ("count = 4", "count = 3"),  # 3 fins are valid geometry, but build = true needs 4
+            r"stage\[0\]\.fins\[0\]\.count = 3: the panel method .* supports 4 fins",
+        ),
+        (
+            ("elevation_deg = 85.0", "elevation_deg = 95.0"),
+            r"launch\.elevation_deg = 95\.0 is outside the allowed range \(0, 90\] deg",
+        ),
+        (
+            ('type = "cylinder"           #', 'type = "nose"           #'),
+            r"stage\[0\]\.section\[1\]\.type = 'nose' is not allowed here",
+        ),
+        (
+            ("release_time_s = 25.0", "release_time_s = 2.0"),
+            r"timeline\.release_time_s = 2\.0 is before the last burnout \(allowed: >= 3\.9 s\)",
+        ),
+        (
+            ('path = "rocket.stages[0].motor.thrust"', 'path = "rocket.stages[0].motor.thrustt"'),
+            r"uncertainty\[0\]\.path = 'rocket\.stages\[0\]\.motor\.thrustt' is not an array leaf"
+            r" .*has no field 'thrustt'",
+        ),
+        (
+            ('path = "rocket.stages[0].motor.thrust"', 'path = "rocket.stages[0].sections"'),
+            r"uncertainty\[0\]\.path .*sections is static",
+        ),
+        (
+            ("std_deg = 0.5", "std = 0.5"),
+            r"uncertainty\[1\]\.std = 0\.5 is not allowed for an angle",
+        ),
+        (
+            ("specific_impulse_s = 207.88", "specific_impulse_s = 250.0"),
+            r"stage\[0\]\.motor: SolidMotor\.specific_impulse = 250\.0 s is inconsistent",
+        ),
+    ],
+)
+def test_bad_file_raises_naming_the_key(tmp_path, monkeypatch, edit, pattern):
+    monkeypatch.setenv("ROCKETJAX_CACHE", str(tmp_path / "cache"))
+    text = _edit(_edit(_single_stage(), *_BUILD), *edit)  # build = true: no table is at hand
+    path = _write(tmp_path, text)
+    with pytest.raises(RocketFileError, match=pattern) as info:
+        load_rocket_file(path)
+    assert str(path) in str(info.value)
+    assert not (tmp_path / "cache").exists()  # refused before any table work
+
+
+def test_boattail_with_build_is_refused(tmp_path, monkeypatch):
+    monkeypatch.setenv("ROCKETJAX_CACHE", str(tmp_path / "cache"))
+    text = _edit(_single_stage(), *_BUILD)
+    text = _edit(text, "length_m = 1.97471", "length_m = 1.91471")
+    text = _edit(
+        text,
+        "[[stage.fins]]",
+        '[[stage.section]]\ntype = "transition"\nlength_m = 0.06\nfore_diameter_m = 0.127\n'
+        "aft_diameter_m = 0.087\n\n[[stage.fins]]",
+    )
+    text = _edit(text, "leading_edge_m = 2.32756", "leading_edge_m = 2.30")
+    with pytest.raises(
+        RocketFileError, match=r"section\[2\]\.aft_diameter_m = 0\.087: a boattail"
+    ):
+        load_rocket_file(_write(tmp_path, text))
+    # the same geometry with shipped tables is a valid rocket (the geometry allows boattails)
+    loaded = load_rocket_file(_write(tmp_path, _edit(text, _BUILD[1], _BUILD[0])), aero=False)
+    assert isinstance(loaded.mission.rocket.stages[0].sections[2], rj.Transition)
+
+
+def test_missing_table_and_bad_toml(tmp_path):
+    copy = _write(tmp_path, _single_stage())  # its relative table path does not exist here
+    with pytest.raises(RocketFileError, match=r"aero\.tables\[0\] = .* is not a file"):
+        load_rocket_file(copy)
+    with pytest.raises(RocketFileError, match="is not valid TOML"):
+        load_rocket_file(_write(tmp_path, "[rocket\nname = 1", "bad.toml"))
+
+
+def test_separate_uncertainty_file(tmp_path):
+    mission = load_rocket_file(EXAMPLES / "paper.toml").mission
+    path = _write(
+        tmp_path,
+        '[[uncertainty]]\nname = "s2 thrust"\npath = "rocket.stages[1].motor.thrust"\n'
+        'distribution = "uniform"\nhalf_width = 50.0\n',
+        "u.toml",
+    )
+    assert load_uncertainty_file(path, mission) == [
+        {
+            "name": "s2 thrust",
+            "path": "rocket.stages[1].motor.thrust",
+            "distribution": "uniform",
+            "half_width": 50.0,
+            "relative": False,
+        }
+    ]
+    bad = _write(tmp_path, path.read_text().replace("stages[1]", "stages[2]"), "v.toml")
+    with pytest.raises(RocketFileError, match=r"stages\[2\]: index out of range \(length 2\)"):
+        load_uncertainty_file(bad, mission)
+
+
+# --- the table cache --------------------------------------------------------------------------
+
+_TINY = """
+[rocket]
+name = "tiny"
+
+[[stage]]
+[[stage.section]]
+type = "nose"
+shape = "cone"
+length_m = 0.1
+diameter_m = 0.05
+[[stage.section]]
+type = "cylinder"
+length_m = 0.4
+diameter_m = 0.05
+[[stage.fins]]
+count = 4
+span_m = 0.04
+root_chord_m = 0.05
+tip_chord_m = 0.03
+sweep_deg = 20.0
+leading_edge_m = 0.44
+thickness_m = 0.002
+[stage.structure]
+mass_kg = 0.4
+centre_of_mass_m = 0.25
+inertia_kg_m2 = [0.0002, 0.01]
+[stage.motor]
+thrust_n = 100.0
+burn_time_s = 1.0
+specific_impulse_s = 102.0
+propellant_mass_kg = 0.1
+grain_station_m = 0.4
+grain_length_m = 0.1
+grain_outer_radius_m = 0.02
+grain_inner_radius_m = 0.005
+nozzle_exit_m = 0.5
+
+[launch]
+elevation_deg = 80.0
+
+[timeline]
+release_time_s = 5.0
+
+[aero]
+build = true
+panel_density = 0.5
+mach = [0.5, 2.0]
+"""
+
+
+def test_table_cache(tmp_path, monkeypatch):
+    cache = tmp_path / "cache"
+    monkeypatch.setenv("ROCKETJAX_CACHE", str(cache))
+    path = _write(tmp_path, _TINY)
+    first = load_rocket_file(path, progress=False)
+    (entry,) = first.aero_sources
+    assert Path(entry).parent == cache / "aero" and re.fullmatch(
+        r"[0-9a-f]{64}\.npz", Path(entry).name
+    )
+    assert list((cache / "aero").iterdir()) == [Path(entry)]  # no temporary file left behind
+    stamp = Path(entry).stat().st_mtime_ns
+
+    def no_build(*args, **kwargs):
+        raise AssertionError("the second load must hit the cache")
+
+    monkeypatch.setattr("rocketjax.aerogeometry.build_table_data", no_build)
+    # a renamed copy of the same geometry hits the same entry
+    second = load_rocket_file(_write(tmp_path, _TINY.replace('"tiny"', '"other"'), "b.toml"))
+    assert second.aero_sources == first.aero_sources
+    assert Path(entry).stat().st_mtime_ns == stamp
+    np.testing.assert_array_equal(
+        second.mission.aero[0].c_z_alpha, first.mission.aero[0].c_z_alpha
+    )
+    assert float(first.mission.aero[0].c_z_alpha[0]) > 2.0  # at least the nose's slender 2/rad
+    # changed geometry -> a different key -> a build (refused here, proving the miss)
+    changed = _TINY.replace("span_m = 0.04", "span_m = 0.05")
+    with pytest.raises(AssertionError, match="must hit the cache"):
+        load_rocket_file(_write(tmp_path, changed, "c.toml"), progress=False)
+
+
+def test_table_key_depends_on_settings():
+    loaded = load_rocket_file(EXAMPLES / "paper.toml", aero=False)
+    from rocketjax.aerogeometry import panel_configuration
+
+    config = panel_configuration(loaded.mission.rocket, 0)
+    key = aerocache.table_key(config, 0.01, 0.06, 2.65, [0.5, 2.0], 2.0)
+    assert key == aerocache.table_key(config, 0.01, 0.06, 2.65, [0.5, 2.0], 2.0)
+    assert key != aerocache.table_key(config, 0.01, 0.06, 2.65, [0.5, 2.0], 1.0)
+    assert key != aerocache.table_key(config, 0.01, 0.06, 2.60, [0.5, 2.0], 2.0)
+
+
+def test_package_table_paths_resolve_in_an_installed_package(tmp_path):
+    # "package:" paths do not depend on where the rocket file lies
+    moved = tmp_path / "elsewhere" / "paper.toml"
+    moved.parent.mkdir()
+    shutil.copy(EXAMPLES / "paper.toml", moved)
+    loaded = load_rocket_file(moved)
+    assert all(Path(p).name.startswith("paper_") for p in loaded.aero_sources)
