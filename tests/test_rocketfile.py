@@ -203,6 +203,17 @@ def test_boattail_with_build_is_refused(tmp_path, monkeypatch):
     assert isinstance(loaded.mission.rocket.stages[0].sections[2], rj.Transition)
 
 
+def test_documented_example_loads(tmp_path):
+    doc = (EXAMPLES.parent / "docs" / "rocket_file.md").read_text()
+    (block,) = re.findall(r"```toml\n(.*?)```", doc, flags=re.S)
+    loaded = load_rocket_file(_write(tmp_path, block), aero=False)  # no panel build here
+    stage = loaded.mission.rocket.stages[0]
+    assert float(stage.mass) == pytest.approx(0.5, rel=1e-12)  # 0.4 kg dry + 0.1 kg propellant
+    assert float(stage.fin_cants[0]) == pytest.approx(math.radians(0.5), rel=1e-12)
+    assert [u["name"] for u in loaded.uncertainty] == ["thrust", "elevation"]
+    assert loaded.aero.build and loaded.aero.panel_density == 1.0
+
+
 def test_missing_table_and_bad_toml(tmp_path):
     copy = _write(tmp_path, _single_stage())  # its relative table path does not exist here
     with pytest.raises(RocketFileError, match=r"aero\.tables\[0\] = .* is not a file"):
