@@ -42,6 +42,22 @@ def test_paper_file_is_paper_mission():
     ]
 
 
+@pytest.mark.parametrize("name", ["paper", "single_stage", "three_stage"])
+def test_written_file_reads_back(tmp_path, name):
+    from rocketjax.io import dump_rocket_file
+
+    original = load_rocket_file(EXAMPLES / f"{name}.toml")
+    sources = [str(Path(p)) for p in original.aero_sources]
+    text = dump_rocket_file(original.mission, name=name, tables=sources)
+    again = load_rocket_file(_write(tmp_path, text))
+    leaves, treedef = jax.tree_util.tree_flatten(again.mission)
+    ref_leaves, ref_treedef = jax.tree_util.tree_flatten(original.mission)
+    assert treedef == ref_treedef
+    for a, b in zip(leaves, ref_leaves, strict=True):
+        # repr floats round-trip exactly; deg -> rad -> deg and (m - p) + p cost a few ulp
+        np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-13, atol=1e-15)
+
+
 # --- the examples fly -------------------------------------------------------------------------
 
 #: Coarse solver for the example flights: they check plausibility, not digits.
