@@ -167,7 +167,7 @@ _BUILD = ('tables = ["tables/single_stage_0.npz"]', "build = true")
             r"stage\[0\]\.section\[1\]\.type = 'nose' is not allowed here",
         ),
         (
-            ("release_time_s = 27.0", "release_time_s = 2.0"),
+            ("release_time_s = 26.0", "release_time_s = 2.0"),
             r"timeline\.release_time_s = 2\.0 is before the last burnout \(allowed: >= 3\.9 s\)",
         ),
         (
