@@ -68,46 +68,53 @@ _OPTIONS = rj.SolverOptions(rtol=1e-6, atol=1e-6)
 def fly():
     compiled = jax.jit(rj.simulate, static_argnums=2)
 
-    def run(mission, n=201):
+    def run(mission, n=2001):
         ts = np.linspace(0.0, float(mission.timeline.release_time), n)
         return compiled(mission, ts, _OPTIONS)
 
     return run
 
 
-def _static_margins(mission):
-    """Static margin (calibres of each configuration's base diameter) at ignition of every
-    configuration, at the lowest table Mach number."""
-    rocket = mission.rocket
-    full = [s.motor.propellant_mass for s in rocket.stages]
-    margins = []
-    for k, table in enumerate(mission.aero):
-        centre = float(rocket.mass_properties(k, full).centre_of_mass)
-        pressure = float(table.centre_of_pressure()[0])
-        margins.append((pressure - centre) / float(rocket.base_diameter(k)))
-    return margins
+def _margin_along_flight(mission, flight):
+    """Smallest static margin over the flight (calibres of the flying configuration's base
+    diameter): centre of pressure at the current Mach number minus the current centre of
+    mass, phase by phase (each phase flies one configuration)."""
+    ts, mach = np.asarray(flight.ts), np.asarray(flight.mach)
+    centre = np.asarray(flight.centre_of_mass)
+    worst = np.inf
+    for phase in mission.phases():
+        inside = (ts > float(phase.t0) + 1e-9) & (ts <= float(phase.t1))
+        if not inside.any():
+            continue
+        table = mission.aero[phase.configuration]
+        pressure = np.interp(mach[inside], np.asarray(table.mach), table.centre_of_pressure())
+        diameter = float(mission.rocket.base_diameter(phase.configuration))
+        worst = min(worst, float(np.min((pressure - centre[inside]) / diameter)))
+    return worst
 
 
 @pytest.mark.parametrize(
-    "name, apogee_range_m",
+    "name, apogee_range_m, margin_min",
     [
-        # RocketPy's Calisto reaches ~3.3 km above the pad with the M1670's real thrust curve
-        ("single_stage", (2000.0, 5000.0)),
-        # the made-up three-stage rocket: a ~100 km class sounding rocket
-        ("three_stage", (30_000.0, 300_000.0)),
+        # nominal 3,292 m (rtol 1e-8); RocketPy gives Calisto ~3.3 km with the real thrust
+        # curve. The coarse solver moves it by < 0.1 %: the range only rejects a broken flight
+        ("single_stage", (3000.0, 3600.0), 2.0),  # margin 3.4 cal at lift-off
+        # nominal 155.5 km at 197.4 s; least margin 0.78 cal (stage 3 at burnout, Mach 5.2)
+        ("three_stage", (140_000.0, 170_000.0), 0.5),
     ],
 )
-def test_example_loads_and_flies(fly, name, apogee_range_m):
+def test_example_loads_and_flies(fly, name, apogee_range_m, margin_min):
     loaded = load_rocket_file(EXAMPLES / f"{name}.toml")
     mission = loaded.mission
-    assert all(m > 0.5 for m in _static_margins(mission)), _static_margins(mission)
     flight = fly(mission)
     flight.check()
     assert np.all(np.isfinite(np.asarray(flight.state)))
     altitude = np.asarray(flight.altitude)
     assert apogee_range_m[0] < altitude.max() < apogee_range_m[1]
-    assert np.all(altitude[1:] > -1.0)  # never below the pad before release
-    assert float(flight.mass[-1]) < float(flight.mass[0])
+    assert np.all(altitude[1:] > 0.0)  # climbs from the pad, never below it before release
+    assert np.all(np.diff(np.asarray(flight.mass)) <= 0.0)
+    assert _margin_along_flight(mission, flight) > margin_min
+    assert loaded.uncertainty and all(u["distribution"] for u in loaded.uncertainty)
 
 
 # --- bad files --------------------------------------------------------------------------------
