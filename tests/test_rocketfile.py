@@ -367,3 +367,20 @@ def test_package_table_paths_resolve_in_an_installed_package(tmp_path):
     shutil.copy(EXAMPLES / "paper.toml", moved)
     loaded = load_rocket_file(moved)
     assert all(Path(p).name.startswith("paper_") for p in loaded.aero_sources)
+
+
+def test_table_command_builds_every_configuration(tmp_path):
+    import rocketjax_panel as rp
+
+    from rocketjax.io.tables import main
+
+    path = _write(tmp_path, _TINY)
+    assert main([str(path), "--out", str(tmp_path / "out"), "--names", "tiny_full"]) == 0
+    table = rp.load_table(tmp_path / "out" / "tiny_full.npz")
+    np.testing.assert_array_equal(table.mach, [0.5, 2.0])  # the file's [aero] mach grid
+    assert table.provenance["rocket_file"] == "rocket.toml"
+    assert table.provenance["panel_density"] == 0.5
+    # a 3-fin rocket is refused before any panel work, with the exit code of a bad input
+    three = _write(tmp_path, _TINY.replace("count = 4", "count = 3"), "three.toml")
+    assert main([str(three), "--out", str(tmp_path / "out3")]) == 2
+    assert not (tmp_path / "out3").exists()
