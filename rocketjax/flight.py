@@ -180,6 +180,16 @@ def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flig
                 phase_outputs,
                 derived,
             )
+    # The flight ends at ground contact: times after the first one with the centre of mass
+    # below the ground (kept to locate the contact; the solver's last step overshoots it) are not
+    # part of it, and are NaN.
+    below = derived["altitude"] < 0.0
+    after = jnp.cumsum(below) - below > 0
+    derived = jax.tree.map(
+        lambda x: jnp.where(after.reshape(after.shape + (1,) * (x.ndim - 1)), jnp.nan, x),
+        derived,
+    )
+    state = jnp.where(after[:, None], jnp.nan, state)
     return Flight(
         ts=ts,
         state=state,

@@ -106,7 +106,8 @@ def summarise(mission: Mission, flight: Flight) -> dict:
     return {
         "release": release,
         "impacts": impacts,
-        "min_altitude_m": float(np.nanmin(altitude)),
+        # up to ground contact (where it is 0: the flight ends there)
+        "min_altitude_m": float(np.nanmin(np.where(altitude < 0.0, 0.0, altitude))),
         "max_spin_rad_s": max_spin,
         "events": events,
         "solver": solver,

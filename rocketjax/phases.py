@@ -23,7 +23,6 @@ import diffrax
 import equinox as eqx
 import jax
 import jax.numpy as jnp
-import optimistix as optx
 
 from .dynamics import centre_altitude, initial_state, outputs, vector_field
 from .mission import Mission
@@ -44,8 +43,9 @@ SAMPLE_FIELDS = (
     "mach",
 )
 
-#: The block's solve of a phase stops when every member's centre of mass is this far below the
-#: ground (m); impacts are then located at 0 m from the samples (``montecarlo.outputs.Impact``).
+#: The block's solve of a phase stops at the end of the step in which every member's centre of
+#: mass has gone this far below the ground (m); impacts are located at 0 m from the samples
+#: (``montecarlo.outputs.Impact``).
 GROUND_EVENT_DEPTH = 0.5
 
 
@@ -133,7 +133,10 @@ def _ground_event(index: int):
 
         return jnp.max(_map_members(member, y, varying)) + GROUND_EVENT_DEPTH
 
-    return diffrax.Event(cond, root_finder=optx.Newton(rtol=1e-10, atol=1e-10))
+    # No root find: optimistix's closure conversion fails under shard_map, and the step that
+    # crosses is enough (impacts are located from the samples; results must not depend on the
+    # device count).
+    return diffrax.Event(cond)
 
 
 def _max_member_rms(y):
@@ -183,8 +186,9 @@ def integrate_block(
       number of evenly spaced sample times over the phase, including both ends, and a tuple of
       ``SAMPLE_FIELDS``; count 0 for none).
     - ``ts``: optional shared sample times (s) for state histories (the single flight).
-    - ``ground``: stop at ground contact (a phase's solve ends when every member's centre of
-      mass is ``GROUND_EVENT_DEPTH`` below the ground; later phases are not flown). Members that
+    - ``ground``: stop at ground contact (a phase's solve ends with the step in which every
+      member's centre of mass has gone ``GROUND_EVENT_DEPTH`` below the ground; later phases are
+      not flown). Members that
       land earlier fly on below the ground until frozen (``dynamics.FREEZE_HEIGHTS``).
 
     **Returns:** ``(phases, records)``: the static phase list of the first member's mission and

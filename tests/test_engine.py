@@ -343,5 +343,7 @@ def test_ground_impact_against_an_independent_integration():
     single = ground_impact(flight)
     assert abs(single["t_s"] - t_ref) < 1e-4
     np.testing.assert_allclose([single["x_m"], single["y_m"]], state_ref[:2], atol=5e-3)
-    # the flight stops within the event's depth below ground, never further
-    assert float(np.nanmin(np.asarray(flight.altitude))) >= -0.5 - 1e-6
+    # the history ends with the first time below the ground (the contact lies before it)
+    altitude = np.asarray(flight.altitude)
+    below = np.flatnonzero(altitude < 0.0)
+    assert below.size == 1 and np.all(np.isnan(altitude[below[0] + 1 :]))

@@ -225,7 +225,7 @@ def _check_values(draws: Assignments):
     for path, value in zip(draws.paths, draws.values, strict=True):
         if path.endswith(".thrust_misalignment"):
             check_range(path, "draws", value, -MAX_MISALIGNMENT, MAX_MISALIGNMENT, unit="rad")
-        elif path.endswith(".cant"):
+        elif path.endswith(".fin_cants"):
             check_range(path, "cells", value, -MAX_CANT, MAX_CANT, unit="rad")
         else:
             check_range(path, "draws", value)
