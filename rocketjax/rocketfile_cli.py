@@ -5,18 +5,14 @@ from importlib import resources
 
 
 def default_rocket_file():
-    """The shipped paper rocket file (package data)."""
+    """The shipped paper rocket file (package data; ``examples/paper.toml`` is the same file)."""
     return resources.files("rocketjax") / "data" / "rockets" / "paper.toml"
 
 
 def load_for_cli(args):
     """``(mission, uncertainty specs, description)`` of ``args.rocket``."""
-    try:
-        from .io.rocketfile import RocketFileError, load_rocket_file
-    except ImportError:  # rocket files not merged yet: the paper rocket
-        from .studies.paper.rocket import paper_mission
+    from .io.rocketfile import RocketFileError, load_rocket_file
 
-        return paper_mission(), [], {"name": "paper rocket", "path": None, "sha256": None}
     path = args.rocket if args.rocket is not None else default_rocket_file()
     try:
         loaded = load_rocket_file(path)
@@ -25,5 +21,11 @@ def load_for_cli(args):
     return (
         loaded.mission,
         loaded.uncertainty,
-        {"name": loaded.name, "path": str(path), "sha256": loaded.sha256},
+        {
+            "name": loaded.name,
+            "path": str(path)
+            if args.rocket is not None
+            else "package:rocketjax.data/rockets/paper.toml",
+            "sha256": loaded.sha256,
+        },
     )

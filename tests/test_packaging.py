@@ -18,3 +18,8 @@ def test_every_package_folder_is_listed_in_pyproject():
     missing = sorted(found - listed)
     assert not missing, f"packages not in pyproject.toml [tool.setuptools] packages: {missing}"
     assert "rocketjax_panel" in listed and config["package-dir"]["rocketjax_panel"] == "panel"
+
+
+def test_the_shipped_paper_rocket_file_is_the_example():
+    shipped = ROOT / "rocketjax" / "data" / "rockets" / "paper.toml"
+    assert shipped.read_bytes() == (ROOT / "examples" / "paper.toml").read_bytes()
