@@ -11,6 +11,15 @@ jax.config.update("jax_enable_x64", True)
 
 from .aero import AeroTable, load_aero_table  # noqa: E402
 from .atmosphere import AtmosphereState, standard_atmosphere  # noqa: E402
+from .environment import (  # noqa: E402
+    ConstantWind,
+    Environment,
+    PowerLawWind,
+    Site,
+    StandardAtmosphere,
+    TableAtmosphere,
+    TableWind,
+)
 from .flight import Flight, SolverOptions, simulate  # noqa: E402
 from .geometry import Cylinder, FinSet, NoseCone, Transition  # noqa: E402
 from .gravity import gravity_acceleration  # noqa: E402
@@ -25,13 +34,14 @@ from .montecarlo.distributions import (  # noqa: E402
 )
 from .montecarlo.outputs import (  # noqa: E402
     Apogee,
+    Impact,
     MaxAngleOfAttack,
     MaxDynamicPressure,
     MaxSpin,
     Release,
 )
 from .montecarlo.uncertainty import Assignments, Source, Uncertainty  # noqa: E402
-from .motor import SolidMotor  # noqa: E402
+from .motor import SolidMotor, TabulatedMotor  # noqa: E402
 from .rocket import Rocket, Stage  # noqa: E402
 
 __version__ = "0.1.0"
@@ -40,6 +50,7 @@ __all__ = [
     "AeroTable",
     "Apogee",
     "Assignments",
+    "Impact",
     "BatchOptions",
     "BatchResults",
     "MaxAngleOfAttack",
@@ -65,6 +76,14 @@ __all__ = [
     "NoseCone",
     "Rocket",
     "SolidMotor",
+    "TabulatedMotor",
+    "ConstantWind",
+    "Environment",
+    "PowerLawWind",
+    "Site",
+    "StandardAtmosphere",
+    "TableAtmosphere",
+    "TableWind",
     "SolverOptions",
     "Stage",
     "Timeline",

@@ -182,9 +182,10 @@ def _cached_solver(options: BatchOptions, outputs, size):
 
 
 def cant_paths(rocket) -> tuple:
-    """Paths of every fin set's cant, in ``Rocket.fin_sets`` order (stage 1 first)."""
+    """Paths of every fin set's cant (elements of ``Stage.fin_cants``, rad), in
+    ``Rocket.fin_sets`` order (stage 1 first)."""
     return tuple(
-        f"rocket.stages[{k}].fin_sets[{j}].cant"
+        f"rocket.stages[{k}].fin_cants[{j}]"
         for k, stage in enumerate(rocket.stages)
         for j in range(len(stage.fin_sets))
     )
@@ -225,7 +226,7 @@ def _check_values(draws: Assignments):
     for path, value in zip(draws.paths, draws.values, strict=True):
         if path.endswith(".thrust_misalignment"):
             check_range(path, "draws", value, -MAX_MISALIGNMENT, MAX_MISALIGNMENT, unit="rad")
-        elif path.endswith(".fin_cants"):
+        elif ".fin_cants" in path:
             check_range(path, "cells", value, -MAX_CANT, MAX_CANT, unit="rad")
         else:
             check_range(path, "draws", value)

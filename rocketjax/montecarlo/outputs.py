@@ -13,6 +13,7 @@ Outputs (``name``: values, SI units):
 * ``Apogee()`` — ``apogee``: ``time_s``, ``altitude_m``, ``position_m`` (3): the highest sample
   over the flight, refined by the parabola through it and its neighbours.
 * ``MaxDynamicPressure()`` — ``max_q``: ``pa``, ``time_s``.
+* ``Impact()`` — ``impact``: ground contact of the flying body (see the class).
 * ``MaxAngleOfAttack()`` — ``max_alpha``: ``rad``, ``time_s``: the total angle of attack, over
   the samples where the speed is at least ``MIN_SPEED_FOR_ALPHA`` (10 m/s: leaving the pad from
   rest the angle is undefined, and it is not a load while the dynamic pressure is ~0).
@@ -206,7 +207,94 @@ class MaxAngleOfAttack(AbstractOutput):
         return {"rad": take(alpha), "time_s": take(times)}
 
 
+IMPACT_FIELDS = ("t", "altitude", "x", "y", "vx", "vy", "vz")
+
+
+def _hermite(s, dt, f0, f1, d0, d1):
+    """Cubic Hermite interpolant at s in [0, 1] of values f0, f1 and time derivatives d0, d1 at
+    the ends of an interval of length dt."""
+    s2, s3 = s * s, s * s * s
+    return (
+        (2 * s3 - 3 * s2 + 1) * f0
+        + (s3 - 2 * s2 + s) * dt * d0
+        + (-2 * s3 + 3 * s2) * f1
+        + (s3 - s2) * dt * d1
+    )
+
+
+def _hermite_root(dt, h0, h1, d0, d1, iterations=50):
+    """The s in [0, 1] where the Hermite interpolant of h (h0 >= 0 > h1) crosses 0: bisection,
+    which always converges on the bracket (to 2^-50 of the interval)."""
+
+    def body(_, bracket):
+        low, high = bracket
+        mid = 0.5 * (low + high)
+        positive = _hermite(mid, dt, h0, h1, d0, d1) > 0
+        return jnp.where(positive, mid, low), jnp.where(positive, high, mid)
+
+    low, high = jax.lax.fori_loop(0, iterations, body, (jnp.zeros_like(h0), jnp.ones_like(h0)))
+    return 0.5 * (low + high)
+
+
+class Impact(AbstractOutput):
+    """Ground contact of the flying body (its centre of mass at the ground level, the launch
+    point's height): ``time_s``, ``position_m`` (3, z = 0), ``velocity_m_s`` (3), ``speed_m_s``,
+    and ``impacted`` (1, or 0 if the flight ended in the air: the values are then NaN). Located
+    between the last sample above and the first below the ground by the cubic Hermite
+    interpolant of the samples' positions and velocities."""
+
+    name: str = eqx.field(static=True, init=False, default="impact")
+
+    def fields(self, spec):
+        return IMPACT_FIELDS
+
+    def evaluate(self, specs, records, samples, shared, varying):
+        # the samples of every phase, each followed by the state where its solve ended
+        parts = []
+        for record, sample in zip(records, samples, strict=True):
+            if sample is None:
+                continue
+            names = list(sample)
+            parts.append(
+                {
+                    f: jnp.concatenate([sample[f], record.end_samples[None, :, names.index(f)]])
+                    for f in IMPACT_FIELDS
+                }
+            )
+        series = {f: jnp.concatenate([p[f] for p in parts]) for f in IMPACT_FIELDS}
+        below = series["altitude"] < 0.0
+        impacted = jnp.any(below, axis=0)
+        index = jnp.clip(jnp.argmax(below, axis=0), 1, below.shape[0] - 1)
+
+        def pick(name, i):
+            return jnp.take_along_axis(series[name], i[None], axis=0)[0]
+
+        before = index - 1
+        t0 = pick("t", before)
+        dt = pick("t", index) - t0
+        ends = {f: (pick(f, before), pick(f, index)) for f in IMPACT_FIELDS}
+        # the altitude rate is -v_z (z_G down)
+        s = _hermite_root(dt, *ends["altitude"], -ends["vz"][0], -ends["vz"][1])
+        x = _hermite(s, dt, *ends["x"], *ends["vx"])
+        y = _hermite(s, dt, *ends["y"], *ends["vy"])
+        velocity = jnp.stack(
+            [(1 - s) * ends[v][0] + s * ends[v][1] for v in ("vx", "vy", "vz")], -1
+        )
+        nan = jnp.where(impacted, 1.0, jnp.nan)
+        return {
+            "impacted": jnp.where(impacted, 1.0, 0.0),
+            "time_s": (t0 + s * dt) * nan,
+            "position_m": jnp.stack([x, y, jnp.zeros_like(x)], -1) * nan[:, None],
+            "velocity_m_s": velocity * nan[:, None],
+            "speed_m_s": jnp.linalg.norm(velocity, axis=-1) * nan,
+        }
+
+    def valid(self, values):
+        return _all_finite(values, where=values["impacted"] == 1.0)
+
+
 #: Outputs by name (the CLI's ``--outputs`` and rocket files).
 OUTPUTS = {
-    cls().name: cls for cls in (Release, MaxSpin, Apogee, MaxDynamicPressure, MaxAngleOfAttack)
+    cls().name: cls
+    for cls in (Release, MaxSpin, Apogee, MaxDynamicPressure, MaxAngleOfAttack, Impact)
 }

@@ -64,3 +64,39 @@ def leaf(tree, path: str):
             "numeric field of the mission)"
         )
     return node
+
+
+def split_element(tree, path: str):
+    """``(leaf path, element index)`` of ``path``: a path may go on past an array leaf with
+    indices into it (``"rocket.stages[0].fin_cants[1]"``, ``"timeline.ignition_delays[0]"``);
+    the index is ``()`` for a whole leaf. ``ValueError`` naming the path if it is not a leaf or
+    an element of one."""
+    tokens = parse(path)
+    node = tree
+    for position, token in enumerate(tokens):
+        if isinstance(node, jax.Array | np.ndarray):
+            rest = tokens[position:]
+            if not all(isinstance(t, int) for t in rest) or len(rest) > np.ndim(node):
+                raise ValueError(f"path {path!r}: {rest} does not index the array leaf")
+            shape = np.shape(node)
+            for t, size in zip(rest, shape, strict=False):
+                if t >= size:
+                    raise ValueError(
+                        f"path {path!r}: index {t} is outside the leaf's shape {shape}"
+                    )
+            return _join(tokens[:position]), tuple(rest)
+        try:
+            node = _step(node, token)
+        except (AttributeError, IndexError, TypeError, KeyError):
+            where = _join(tokens[:position]) or "the mission"
+            kind = "index" if isinstance(token, int) else "field"
+            raise ValueError(f"path {path!r}: {where} has no {kind} {token!r}") from None
+    leaf(tree, path)  # raises if the path ends on something that is not an array leaf
+    return path, ()
+
+
+def _join(tokens) -> str:
+    out = ""
+    for t in tokens:
+        out += f"[{t}]" if isinstance(t, int) else (f".{t}" if out else t)
+    return out

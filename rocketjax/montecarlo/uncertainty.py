@@ -58,49 +58,73 @@ class Assignments(eqx.Module):
     def size(self) -> int:
         return int(np.shape(self.values[0])[0]) if self.values else 0
 
-    def check(self, mission) -> None:
-        """Raise ``ValueError`` naming the path if a leaf is missing or a value's shape does not
-        match the leaf's shape (after the batch axis)."""
+    def _targets(self, mission):
+        """{leaf path: [(element index, value)]} (index () for a whole leaf)."""
+        targets = {}
         for path, value in zip(self.paths, self.values, strict=True):
-            leaf = mission_paths.leaf(mission, path)
-            if tuple(np.shape(value)[1:]) != tuple(np.shape(leaf)):
-                raise ValueError(
-                    f"{path}: values have shape {np.shape(value)}; expected (n,) + "
-                    f"{tuple(np.shape(leaf))} (the leaf's shape after the batch axis)"
-                )
+            leaf_path, index = mission_paths.split_element(mission, path)
+            targets.setdefault(leaf_path, []).append((index, value))
+        return targets
+
+    def check(self, mission) -> None:
+        """Raise ``ValueError`` naming the path if a leaf is missing, a value's shape does not
+        match the leaf's (or the element's) shape after the batch axis, or a leaf is set both
+        whole and by elements."""
+        for leaf_path, entries in self._targets(mission).items():
+            leaf = mission_paths.leaf(mission, leaf_path)
+            indices = [index for index, _ in entries]
+            if () in indices and len(indices) > 1 or len(set(indices)) != len(indices):
+                raise ValueError(f"{leaf_path}: set more than once (whole and by elements)")
+            for index, value in entries:
+                expected = tuple(np.shape(leaf)[len(index) :])
+                if tuple(np.shape(value)[1:]) != expected:
+                    name = leaf_path + "".join(f"[{i}]" for i in index)
+                    raise ValueError(
+                        f"{name}: values have shape {np.shape(value)}; expected (n,) + "
+                        f"{expected} (the leaf's shape after the batch axis)"
+                    )
 
     def spec(self, mission):
         """A bool pytree shaped like ``mission``: True at the assigned leaves."""
         falses = jax.tree.map(lambda _: False, mission)
-        if not self.paths:
+        leaves = list(self._targets(mission))
+        if not leaves:
             return falses
-        return eqx.tree_at(self._nodes, falses, (True,) * len(self.paths))
-
-    def _nodes(self, tree):
-        return tuple(mission_paths.getter(p)(tree) for p in self.paths)
+        return eqx.tree_at(_nodes(leaves), falses, (True,) * len(leaves))
 
     def batched(self, mission):
-        """``mission`` with the assigned leaves replaced by their (n, ...) arrays."""
-        if not self.paths:
+        """``mission`` with the assigned leaves replaced by their (n, ...) arrays (an element
+        assignment fills the rest of its leaf with the nominal values)."""
+        targets = self._targets(mission)
+        if not targets:
             return mission
-        return eqx.tree_at(self._nodes, mission, tuple(jnp.asarray(v) for v in self.values))
+        values = []
+        for leaf_path, entries in targets.items():
+            if entries[0][0] == ():
+                values.append(jnp.asarray(entries[0][1]))
+                continue
+            nominal = jnp.asarray(mission_paths.leaf(mission, leaf_path))
+            full = jnp.broadcast_to(nominal, (self.size,) + nominal.shape)
+            for index, value in entries:
+                full = full.at[(slice(None),) + index].set(jnp.asarray(value))
+            values.append(full)
+        return eqx.tree_at(_nodes(list(targets)), mission, tuple(values))
 
     def take(self, index):
         """The assignments of members ``index`` (an index array or slice)."""
         return Assignments(self.paths, tuple(jnp.asarray(v)[index] for v in self.values))
 
 
+def _nodes(leaf_paths):
+    return lambda tree: tuple(mission_paths.getter(p)(tree) for p in leaf_paths)
+
+
 def split(mission, *assignments):
     """``(shared, parts)``: the mission with every assigned leaf set to ``None``, and for each
     ``Assignments`` the mission-shaped tree of its batched leaves (``None`` elsewhere)."""
     specs = [a.spec(mission) for a in assignments]
-    overlap = [
-        p
-        for i, a in enumerate(assignments)
-        for b in assignments[i + 1 :]
-        for p in a.paths
-        if p in b.paths
-    ]
+    leaves = [set(a._targets(mission)) for a in assignments]
+    overlap = [p for i, a in enumerate(leaves) for b in leaves[i + 1 :] for p in a & b]
     if overlap:
         raise ValueError(f"leaves {sorted(set(overlap))} are set by both a design grid and draws")
     batched = mission
@@ -144,7 +168,9 @@ class Source(eqx.Module):
     def standard(self, key, num_draws: int, mission):
         if isinstance(self.distribution, ThrustMisalignment):
             return self.distribution.standard(key, num_draws)
-        shape = (num_draws,) + tuple(np.shape(mission_paths.leaf(mission, self.path)))
+        leaf_path, index = mission_paths.split_element(mission, self.path)
+        leaf = mission_paths.leaf(mission, leaf_path)
+        shape = (num_draws,) + tuple(np.shape(leaf)[len(index) :])
         return self.distribution.standard(key, shape)
 
     def assign(self, mission, standard) -> tuple[list, list]:
@@ -164,7 +190,8 @@ class Source(eqx.Module):
                 paths.extend(misalignment_paths(k))
                 values.extend([phi[:, k], theta[:, k]])
             return paths, values
-        nominal = mission_paths.leaf(mission, self.path)
+        leaf_path, index = mission_paths.split_element(mission, self.path)
+        nominal = jnp.asarray(mission_paths.leaf(mission, leaf_path))[index]
         offset = self.scale * dist.offsets(standard)
         value = nominal * (1.0 + offset) if dist.relative else nominal + offset
         return [self.path], [value]
