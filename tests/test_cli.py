@@ -4,6 +4,7 @@ import json
 import re
 import subprocess
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -141,3 +142,59 @@ def test_json_output_is_strict():
     assert json.dumps(cli._json_safe(data), allow_nan=False) == (
         '{"a": null, "b": [0.0, null], "c": 3}'
     )
+
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name, stages", [("single_stage", 1), ("three_stage", 3)])
+def test_example_rockets_fly_and_disperse_from_the_cli(name, stages):
+    rocket = str(EXAMPLES / f"{name}.toml")
+    flight = _json_command("fly", "--rocket", rocket, "--json")
+    assert flight["solver"]["status"] == "success"
+    assert len(flight["max_spin_rad_s"]) == stages
+    release = flight["release"]
+    assert all(np.isfinite(release[k]) for k in ("t_s", "x_m", "y_m", "altitude_m"))
+    assert release["altitude_m"] > 1_000.0 and flight["min_altitude_m"] >= 0.0
+    data = _json_command("dispersion", "--rocket", rocket, "--draws", "100", "--json")
+    assert data["n"] == 100 and data["failed"] == 0
+    assert np.isfinite(data["ellipse"]["area_km2"]) and data["ellipse"]["area_km2"] > 0
+    assert len(data["max_spin_rad_s"]) == stages
+    # the file's own uncertainty sources were drawn (not the paper's default misalignment)
+    names = [source["name"] for source in data["inputs"]["uncertainty"]]
+    assert len(names) >= 2
+    assert data["inputs"]["rocket"]["sha256"] and data["inputs"]["rocket"]["name"]
+
+
+@pytest.mark.slow
+def test_optimize_works_on_a_rocket_with_one_fin_set():
+    data = _json_command(
+        "optimize",
+        "--rocket",
+        str(EXAMPLES / "single_stage.toml"),
+        "--draws",
+        "4",
+        "--iterations",
+        "2",
+        "--start",
+        "0.2",
+        "--json",
+    )
+    assert len(data["cant_deg"]) == 1 and np.isfinite(data["area_km2"])
+    assert set(data["max_spin_rad_s"]) == {"burn1"}
+
+
+@pytest.mark.slow
+def test_fly_reports_the_ground_impact_instead_of_a_release_underground():
+    """φ1 = φ2 = 10°: the rocket turns over and hits the ground before the release time."""
+    data = _json_command("fly", "--phi1", "10", "--phi2", "10", "--theta2", "90", "--json")
+    assert data["solver"]["status"] == "success"
+    assert data["release"]["status"] == "impacted before release"
+    assert data["release"]["altitude_m"] is None
+    (impact,) = data["impacts"]
+    assert set(impact) == {"body", "t_s", "x_m", "y_m", "speed_m_s"}
+    assert 0 < impact["t_s"] < 100 and impact["speed_m_s"] > 0
+    # the flight ends at ground contact (the event's tolerance is 1 m)
+    assert data["min_altitude_m"] >= -1.0
+    assert data["events"][-1]["name"] == "ground impact"
