@@ -12,9 +12,10 @@ r"""Semi-empirical zero-lift drag terms (all coefficients on ``reference_area``)
 * **Base drag** (motor off): :math:`C_{x0}^b = k_{base}(M)\,S_{base}/S_{ref}` (paper Eq. for
   :math:`C_{x0}^b`), with :math:`k_{base} = -C_{p,base}` from Hoerner, *Fluid-Dynamic Drag* (1965)
   Ch. XVI Fig. 2, upper envelope for cylindrical projectiles, as eye-read in the public
-  transcription quoted in ``/work/shared/reference/base_drag_power_off.csv`` (rows
+  transcription in the repository's ``tests/data/base_drag_power_off.csv`` (rows
   ``Hoerner1965_Ch16_Fig2_upper_envelope``; the table is copied below so the package has no
-  runtime dependency on that folder). Held constant outside 0.3-5.0.
+  runtime dependency on the tests; ``tests/test_reference_data.py`` checks the copy). Held
+  constant outside 0.3-5.0.
 * **Pressure (wave/forebody) drag** of the body: the body of revolution is replaced by axial
   line sources of slender-body strength :math:`q = V\,dA/dX` (piecewise linear on a fine grid);
   the surface pressure is the second-order rule of the Woodward/USSAERO codes,
@@ -46,7 +47,7 @@ __all__ = [
 ]
 
 #: Hoerner (1965) Ch. XVI Fig. 2 upper envelope, -Cp_base vs Mach (third-party eye read,
-#: +-0.015..0.02), from /work/shared/reference/base_drag_power_off.csv.
+#: +-0.015..0.02), from tests/data/base_drag_power_off.csv (sources in tests/data/README.md).
 HOERNER_BASE_MACH = np.array(
     [0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9, 0.95, 1.0, 1.05, 1.1, 1.2, 1.5, 2.0, 3.0, 4.0, 5.0]
 )

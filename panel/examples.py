@@ -5,7 +5,7 @@
   (d 0.12 m); stage-2 cylinder 0.5-3.0 m; flare (part of stage 1) 3.0-3.2 m from d 0.12 to
   0.235 m; stage-1 cylinder 3.2-4.0 m. Fin-set order: index 0 = stage-1 fins, 1 = stage-2 fins
   (the stage-2 configuration keeps column 0 empty).
-* :func:`basic_finner`: the Army-Navy Basic Finner (``/work/shared/reference/anf_geometry.csv``):
+* :func:`basic_finner`: the Army-Navy Basic Finner (``tests/data/anf_geometry.csv``):
   10 cal long, 10-degree half-angle cone nose (0.5/tan 10 deg = 2.836 cal), cylinder, 4
   rectangular 1 x 1 cal fins flush with the base, 0.08 cal thick.
 """

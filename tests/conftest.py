@@ -1,9 +1,8 @@
-"""Shared fixtures. Importing rocketjax enables float64."""
+"""Shared fixtures. Importing rocketjax enables float64; the suite checks that it does
+(``test_importing_rocketjax_enables_x64``), so it does not switch x64 on itself."""
 
-import os
 from pathlib import Path
 
-import jax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -11,7 +10,8 @@ import pytest
 import rocketjax  # noqa: F401  (enables x64)
 from rocketjax.aero import AeroTable
 
-jax.config.update("jax_enable_x64", True)
+#: Reference data the tests read; every file names its source (``tests/data/README.md``).
+DATA_DIR = Path(__file__).resolve().parent / "data"
 
 
 def synthetic_table(n_fin_sets=2, reference_station=2.5, scale=1.0, base=0.2):
@@ -45,11 +45,9 @@ def synthetic_aero():
 
 
 def reference_file(name) -> Path:
-    """A file of the shared reference data (``../shared/reference`` beside the checkout)."""
-    root = Path(__file__).resolve().parents[1]
-    for base in (root.parent / "shared" / "reference", Path("/work/shared/reference")):
-        if (base / name).is_file():
-            return base / name
-    if os.environ.get("CI"):
-        raise FileNotFoundError(f"reference data {name} not found beside the checkout")
-    pytest.skip(f"reference data {name} not available")
+    """A file of the repository's reference data (``tests/data``). A missing file is an error
+    that names it: the data are part of the repository, so their absence is a defect."""
+    path = DATA_DIR / name
+    if not path.is_file():
+        raise FileNotFoundError(f"reference data file missing from the repository: {path}")
+    return path

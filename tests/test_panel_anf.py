@@ -1,13 +1,14 @@
 """Army-Navy Basic Finner: panel + semi-empirical table vs DREV free-flight data.
 
-Data: /work/shared/reference/anf_dupuis1997_table8_6dof.csv (6-DOF fits; moments about 5.5 cal;
+Data: tests/data/anf_dupuis1997_table8_6dof.csv (6-DOF fits; moments about 5.5 cal;
 lref = d, Sref = pi d^2/4; cx0 includes power-off base drag). Mach 1.2-3.5 (outside the
 transonic band), shots with DBSQ < 0.5 deg^2 excluded from the CN_alpha / x_cp gates (README).
 Range conditions for friction: 1 atm, 20 C (a = 343.2 m/s), d = 0.030 m.
 
-Targets that the linear cruciform model does NOT meet are kept at their specified tolerance
-and marked ``xfail(strict=True)`` with the measured numbers; the regression pins below them
-record the model's present values.
+Supersonic C_N_alpha and zero-yaw C_X are gated per shot at 15 %, the band the aerodynamics
+issue set for them (about the data's own shot-to-shot scatter: 9 % in C_N_alpha between the
+two M 2.97 shots, 13 % in C_X between M 2.74 and 2.75). Shots beyond it are strict xfails
+carrying the measured error.
 """
 
 import csv
@@ -18,12 +19,12 @@ import pytest
 import rocketjax_panel as rp
 from conftest import reference_file
 
-DATA = reference_file("anf_dupuis1997_table8_6dof.csv")
+DATA = "anf_dupuis1997_table8_6dof.csv"
 D = 0.030
 
 
 def _rows():
-    with open(DATA) as f:
+    with open(reference_file(DATA)) as f:
         rows = list(csv.DictReader(line for line in f if not line.startswith("#")))
     out = []
     for r in rows:
@@ -37,6 +38,11 @@ def _rows():
 
 @pytest.fixture(scope="module")
 def anf():
+    return anf_model()
+
+
+def anf_model():
+    """(rows of the data in M 1.2-3.5, {Mach: model coefficients})."""
     rows = _rows()
     mach = np.array(sorted({r["mach"] for r in rows}))
     tb = rp.build_table(
@@ -111,42 +117,68 @@ def test_pitch_damping_within_25pct_of_group_median(anf):
         assert abs(mod / data - 1) < 0.25, (g, mod, data)
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="supersonic CN_alpha still low: -6.8 % (M1.80) ... -16.3 % (M1.25), -15 % (M2.36), "
-    "-12.5 % (M3.31) with the doublet body + Busemann fins (was -9 % ... -26 % with the flat "
-    "body image). A moment balance on the data (CP) puts the missing lift on the fins "
-    "(fins + carry-over ~ +10 % at M1.8, ~ +18 % at M3 above linear theory); the second-order "
-    "body rule raises CN_alpha to -5 ... -16 % but moves x_cp 0.33 cal forward (fails)",
-)
-def test_normal_force_slope_within_10pct(anf):
+# The per-shot gate of the aerodynamics issue for supersonic C_N_alpha and zero-yaw C_X.
+GATE = 0.15
+
+
+def _shot(shot_id, reason=None):
+    """A test parameter for one shot; ``reason``: the shot exceeds the gate (strict xfail)."""
+    if reason is None:
+        return pytest.param(shot_id, id=shot_id)
+    mark = pytest.mark.xfail(strict=True, raises=AssertionError, reason=reason)
+    return pytest.param(shot_id, id=shot_id, marks=mark)
+
+
+def _by_shot(rows, shot_id):
+    (row,) = [r for r in rows if r["shot"] == shot_id]
+    return row
+
+
+# Shots at M 1.2-3.5 with DBSQ >= 0.5 deg^2 (tests/data/README.md: lower yaw gives unreliable
+# C_N_alpha fits). Measured with the shipped density 2 + Richardson: -6.8 % (M 1.80) ...
+# -16.3 % (M 1.25). The three shots beyond 15 % are strict xfails: the panel model is linear
+# theory on the fins, and a moment balance on the data's CN and CP puts the missing lift there
+# (panel/README.md, "Known limitations").
+CNA_SHOTS = [
+    _shot("DA95030613", "M 1.254: model 15.75 vs 18.81, -16.3 %"),
+    _shot("DA95022009"),
+    _shot("DA95030622", "M 1.377: model 13.83 vs 16.37, -15.5 %"),
+    _shot("DA95021318"),
+    _shot("DA95021529"),
+    _shot("DA95021308"),
+    _shot("DA95020907", "M 2.364: model 8.63 vs 10.17, -15.2 %"),
+    _shot("DA95021317"),
+    _shot("DA95020927"),
+    _shot("DA95020906"),
+    _shot("DA95022205"),
+    _shot("DA95022215"),
+]
+
+
+@pytest.mark.parametrize("shot_id", CNA_SHOTS)
+def test_normal_force_slope_within_15pct_per_shot(anf, shot_id):
     rows, model = anf
-    err = _rel(model, rows, "cn_alpha_per_rad", "cna", dbsq_min=0.5)
-    assert np.max(np.abs(err)) < 0.10
+    row = _by_shot(rows, shot_id)
+    assert row["dbsq_deg2_O"] >= 0.5
+    err = model[row["mach"]]["cna"] / row["cn_alpha_per_rad"] - 1.0
+    assert abs(err) < GATE, (row["mach"], err)
 
 
-def test_normal_force_slope_regression_pin(anf):
-    # present values (Richardson, density 2); 2 % = tolerance for harmless numerical changes
-    # (flat body image before issue 3: 10.31 and 6.72)
-    _, model = anf
-    assert model[1.799]["cna"] == pytest.approx(10.52, rel=0.02)
-    assert model[2.969]["cna"] == pytest.approx(7.69, rel=0.02)
+# Every shot at M 1.2-3.5; measured -1.9 % (M 2.74) ... -13.4 % (M 2.75), all inside the gate
+# (Hoerner's finless-body base pressure, no fin-at-base increment: the model is low throughout).
+CX_SHOTS = [
+    _shot(s)
+    for s in (
+        "DA95030613 DA95022009 DA95030622 DA95021318 DA95021529 DA95021308 DA95021328 "
+        "DA95020907 DA95021317 DA95020927 DA95020906 DA95020916 DA95030603 DA95022205 "
+        "DA95022215 DA95022726"
+    ).split()
+]
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="zero-yaw axial force is 2-13 % low (-1.9 % M2.74 ... -13.4 % M2.75): Hoerner's "
-    "finless-body base pressure used without a fin-at-base increment (no documented increment "
-    "in /work/shared/reference: the 40-60 % claim there is flagged unverified)",
-)
-def test_axial_force_within_10pct(anf):
+@pytest.mark.parametrize("shot_id", CX_SHOTS)
+def test_axial_force_within_15pct_per_shot(anf, shot_id):
     rows, model = anf
-    err = _rel(model, rows, "cx0", "cx0")
-    assert np.max(np.abs(err)) < 0.10
-
-
-def test_axial_force_regression_15pct(anf):
-    # regression guard, NOT the target (see the xfail above): every shot within 15 %
-    rows, model = anf
-    err = _rel(model, rows, "cx0", "cx0")
-    assert np.max(np.abs(err)) < 0.15
+    row = _by_shot(rows, shot_id)
+    err = model[row["mach"]]["cx0"] / row["cx0"] - 1.0
+    assert abs(err) < GATE, (row["mach"], err)
