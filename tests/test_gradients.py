@@ -3,9 +3,9 @@ finite differences on the same draws, and a physics check on σ_φ.
 
 Fixed steps (Tsit5, dt = 0.02 s) make the discretised statistic a smooth function of the
 parameters, so finite differences are meaningful (adaptive step control is piecewise constant in
-the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of
-~0.001° (the stage-2 roll angle at ignition moves ~2π per 0.001°), so a 1e-3° step would
-average over the ripple instead of differentiating it."""
+the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of at
+most 0.002-0.003° (``benchmarks/bench_ripple.py``, limited by its scan step), so a 1e-3° step
+would average over the ripple instead of differentiating it."""
 
 import jax
 import jax.numpy as jnp
@@ -52,8 +52,10 @@ def test_area_gradient_matches_finite_differences(setup, cant):
         e = jnp.zeros(2).at[k].set(h)
         fd.append(float((area(cant + e) - area(cant - e)) / (2 * h)))
     print("AD", ad, "FD", fd)
-    # 2 %: the issue's bound; central differences on the fixed-step solve agree to ~1e-4
-    np.testing.assert_allclose(ad, fd, rtol=0.02)
+    # Measured relative AD - FD differences: δ1 3.9e-4 / 4.4e-4, δ2 1.3e-5 / 1.4e-5 at
+    # (0.2°, 0.05°) / (0.5°, 0.1°), with the FD steps above (1e-3° and 1e-5°). 1e-3 is the
+    # worst measured value times 2.3, a margin for platform-dependent rounding in the solve.
+    np.testing.assert_allclose(ad, fd, rtol=1e-3)
 
 
 def test_gradient_at_zero_cant_is_finite(setup):

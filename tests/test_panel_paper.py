@@ -74,6 +74,7 @@ def test_barrowman_normal_force_full_stack(low_speed):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason="stage 2 alone: panel 17.8 vs Barrowman 14.0 (+27 %). Barrowman has no body-in-"
     "presence-of-fins carry-over (K_B ~ 0.4 at r/s_m = 0.29 in slender-body theory), which the "
     "cruciform panel model contains; the full stack agrees because its flare term dominates",

@@ -51,6 +51,7 @@ def test_stage2_burnout_speed_bounded_by_rocket_equation(nominal_flight):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason=(
         "Mach 3.62 at stage-2 burnout (1,073 m/s at 10.7 km) vs the paper's 'about 3.0': "
         "Table 1's impulse gives a Δv of 943 m/s from 236 m/s at ignition; reaching Mach 3.0 "
@@ -146,6 +147,7 @@ def test_stage1_spin_within_3_percent_of_equation_21(spin_grid, nominal_flight):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason=(
         "stage-2 burn: max spin is 3.6 % below the Eq. 21 equilibrium at burnout, because at "
         "25 g the "

@@ -44,6 +44,7 @@ def test_stage_decomposition(grid):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason=(
         "non-spinning area 237 km² (400 draws; 223 with the paper-size 100 draws, seed 0) vs "
         "167.8 ± 30 %: most of the deflection builds up in the first second below 200 m/s, before "
@@ -69,6 +70,7 @@ def test_area_depends_mainly_on_stage1_cant(grid):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason=(
         "normalised area 0.77-0.78 at δ1 = 0.5° (paper 0.51): the spin reaches 25 rad/s only at "
         "burnout, while the body-axis deflection (4.5° at 0.5 s) is set before the spin builds up"
@@ -111,6 +113,7 @@ def test_single_case_spin_reduces_deflection(single_case):
 
 @pytest.mark.xfail(
     strict=True,
+    raises=AssertionError,
     reason=(
         "lateral deflection 10.6 / 8.9 km and velocity deflection 47 / 38° (non-spinning / "
         "spinning) vs 7.7 / 5.1 km and 27 / 21.5°: the same early unguided phase as the area; "
