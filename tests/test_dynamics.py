@@ -117,14 +117,31 @@ def test_misalignment_force_and_moment_hand_calculation():
     phase = mission.phases()[0]
     y = jnp.concatenate([jnp.zeros(6), quaternion.from_euler(0.0, 1.0, 0.0), jnp.zeros(3)])
     mp, force, moment, _, _ = loads(0.0, y, mission, phase)
-    # Hand calculation: T = 19,300 N; lateral component T sin(phi) = 67.37 N, split
-    # T sin(phi) [sin(theta), cos(theta)] = (-63.31, 23.04) N on (y_b, z_b); the nozzle exit is
+    # Hand calculation: T = 19,300 N (Table 1); lateral component T sin(phi), split
+    # T sin(phi) [sin(theta), cos(theta)] on (y_b, z_b); the nozzle exit (4.00 m) is
     # l = 4.00 - x_cm aft of the centre of mass, so M = (0, l F_z, -l F_y).
     lateral = 19_300.0 * math.sin(phi)
-    assert abs(lateral - 67.37) < 0.01
     f_y, f_z = lateral * math.sin(theta), lateral * math.cos(theta)
-    arm = 4.0 - float(mp.centre_of_mass)
-    assert abs(arm - 1.2004) < 1e-3  # the mass model's ignition centre of mass, 2.7996 m
+    # The centre of mass at ignition, recomputed as a first-moment sum over the documented
+    # layout (README "The paper rocket's mass model", rocketjax/paper.py): each part's mass at
+    # the centre of its stated extent, each grain's Table 1 propellant at its grain centre.
+    parts = [  # (kg, m aft of the nose tip)
+        # stage 2: nose shell 0.10-0.50, payload 0.50-1.10, closure 1.17, case 1.15-2.85,
+        # nozzle 2.90, fins 2.80, airframe 1.10-3.00, propellant 14.7 kg at 2.00
+        (1.0, 0.30), (11.0, 0.80), (0.5, 1.17), (5.0, 2.00), (1.8, 2.90), (1.5, 2.80),
+        (1.5, 2.05), (14.7, 2.00),
+        # stage 1: flare 3.00-3.20, closure 3.20, case 3.20-3.90, nozzle 3.93, fins 3.87,
+        # airframe 3.20-4.00, propellant 29.0 kg at 3.53
+        (3.0, 3.10), (1.5, 3.20), (9.0, 3.55), (4.5, 3.93), (4.0, 3.87), (4.0, 3.60),
+        (29.0, 3.53),
+    ]  # fmt: skip
+    total = sum(m for m, _ in parts)
+    assert math.isclose(total, 55.0 + 37.0, rel_tol=1e-12)  # Table 1 stage masses
+    # 257.565 kg m / 92 kg = 2.79962 m; 1e-12: the same sum in another order and grouping
+    centre_of_mass = sum(m * x for m, x in parts) / total
+    np.testing.assert_allclose(float(mp.centre_of_mass), centre_of_mass, rtol=1e-12)
+    np.testing.assert_allclose(float(mp.mass), total, rtol=1e-12)
+    arm = 4.0 - centre_of_mass
     np.testing.assert_allclose(force, [19_300.0 * math.cos(phi), f_y, f_z], rtol=1e-12)
     np.testing.assert_allclose(moment, [0.0, arm * f_z, -arm * f_y], rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(float(jnp.hypot(force[1], force[2])), lateral, rtol=1e-12)
