@@ -1,6 +1,7 @@
-"""The notebooks run top to bottom (at small sizes: ROCKETJAX_QUICK=1) so they cannot rot."""
+"""The notebooks run top to bottom (at small sizes: ROCKETJAX_QUICK=1) so they cannot rot, and
+each asserts what it shows (cells with ``assert`` against the paper or the notebook's own
+claims: a failing assertion is a cell error, which fails the test)."""
 
-import os
 from pathlib import Path
 
 import nbformat
@@ -15,6 +16,8 @@ NOTEBOOKS = sorted((Path(__file__).resolve().parents[1] / "notebooks").glob("*.i
 def test_notebook_executes(path, tmp_path, monkeypatch):
     monkeypatch.setenv("ROCKETJAX_QUICK", "1")
     notebook = nbformat.read(path, as_version=4)
+    code = [cell.source for cell in notebook.cells if cell.cell_type == "code"]
+    assert any("\nassert " in "\n" + source for source in code), f"{path.name} asserts nothing"
     client = NotebookClient(
         notebook,
         timeout=900,
@@ -30,4 +33,3 @@ def test_notebook_executes(path, tmp_path, monkeypatch):
         if o.get("output_type") == "error"
     ]
     assert not errors
-    assert os.environ["ROCKETJAX_QUICK"] == "1"
