@@ -15,20 +15,29 @@ objects and constructing both ``Flight`` objects (which is where RocketPy
 integrates); imports and the one-time ``Environment`` setup are excluded.
 The median of 5 repetitions is printed as one JSON line.
 
-Run it (RocketPy lives in its own venv, not in the project's):
+RocketPy lives in its own virtual environment, which the script creates and fills itself
+(``pip install rocketpy==1.13.0`` from the package index) on its first run, then re-runs itself
+inside it:
 
-    /work/rpvenv/bin/pip install rocketpy==1.13.0
-    /work/rpvenv/bin/python benchmarks/bench_rocketpy.py
+    python benchmarks/bench_rocketpy.py [--venv DIR]
+
+The folder is ``--venv DIR``, else the environment variable ``ROCKETJAX_ROCKETPY_VENV``, else
+``build/rocketpy-venv`` under the repository (ignored by git).
 """
 
+import argparse
 import importlib.metadata
 import json
 import math
+import os
 import statistics
+import subprocess
+import sys
 import time
+from pathlib import Path
 
-from rocketpy import Environment, Flight, Rocket, SolidMotor
-
+ROCKETPY_REQUIREMENT = "rocketpy==1.13.0"
+DEFAULT_VENV = Path(__file__).resolve().parents[1] / "build" / "rocketpy-venv"
 N_REPEAT = 5
 RAIL_LENGTH = 5.0  # m
 T_SEP = 2.8  # s, stage-1 burnout = separation
@@ -37,6 +46,8 @@ T_END = 100.0  # s
 
 def motor(thrust, burn_time, m_prop, r_out, r_in, length, nozzle):
     """Constant-thrust single tube grain; all dry mass is carried by the Rocket."""
+    from rocketpy import SolidMotor
+
     rho = m_prop / (math.pi * (r_out**2 - r_in**2) * length)
     return SolidMotor(
         thrust_source=thrust, burn_time=burn_time, dry_mass=0.0, dry_inertia=(0, 0, 0),
@@ -50,6 +61,8 @@ def motor(thrust, burn_time, m_prop, r_out, r_in, length, nozzle):
 
 def rocket(radius, dry_mass, cm, ixx, iyy):
     """Dry rocket, positions measured from the nose tip, constant drag coefficients."""
+    from rocketpy import Rocket
+
     return Rocket(
         radius=radius, mass=dry_mass, inertia=(iyy, iyy, ixx), power_off_drag=0.45,
         power_on_drag=0.35, center_of_mass_without_motor=cm,
@@ -80,6 +93,8 @@ def build_stage2():
 
 def fly(env):
     """Build both rockets and fly launch -> separation -> t = 100 s."""
+    from rocketpy import Flight
+
     stack, stage2 = build_stack(), build_stage2()
     t0 = time.perf_counter()
     f1 = Flight(stack, env, RAIL_LENGTH, inclination=85.0, heading=0.0, max_time=T_SEP)
@@ -92,7 +107,22 @@ def n_evals(flight):
     return int(sum(d for d in flight.function_evaluations_per_time_step if d > 0))
 
 
+def venv_python(venv: Path) -> Path:
+    """The venv's interpreter, after creating the venv and installing RocketPy if needed."""
+    python = venv / ("Scripts/python.exe" if os.name == "nt" else "bin/python")
+    if not python.exists():
+        print(f"creating {venv} and installing {ROCKETPY_REQUIREMENT}", file=sys.stderr)
+        subprocess.run([sys.executable, "-m", "venv", str(venv)], check=True)
+    check = [str(python), "-c", "import rocketpy"]
+    if subprocess.run(check, capture_output=True).returncode != 0:
+        install = [str(python), "-m", "pip", "install", "--quiet", ROCKETPY_REQUIREMENT]
+        subprocess.run(install, check=True)
+    return python
+
+
 def main():
+    from rocketpy import Environment
+
     env = Environment(latitude=0.0, longitude=0.0, elevation=0.0)
     env.set_atmospheric_model(type="standard_atmosphere")
 
@@ -120,4 +150,19 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument(
+        "--venv",
+        type=Path,
+        default=Path(os.environ.get("ROCKETJAX_ROCKETPY_VENV", DEFAULT_VENV)),
+        help="virtual environment for RocketPy (default: $ROCKETJAX_ROCKETPY_VENV or "
+        "build/rocketpy-venv in the repository); created on first use",
+    )
+    parser.add_argument("--in-venv", action="store_true", help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.in_venv:
+        main()
+    else:
+        python = venv_python(args.venv.resolve())
+        command = [str(python), str(Path(__file__).resolve()), "--in-venv"]
+        sys.exit(subprocess.run(command).returncode)
