@@ -58,6 +58,10 @@ def low_speed():
     ):
         r = _richardson(cfg, 0.3, 2.0, x_ref)  # as in the tables
         out[name] = (r["cna"], r["xcp"], barrowman(cfg, 0.3))
+        print(
+            f"{name}, M 0.3: panel C_N_alpha {r['cna']:.1f}, CP {r['xcp']:.2f} m; "
+            f"Barrowman {out[name][2][0]:.1f}, {out[name][2][1]:.2f} m"
+        )
     return out
 
 
@@ -99,6 +103,7 @@ def test_roll_reversal(roll_tables):
     # measured -5 (M1.3) ... -15 (M1.6) ... -3 (M2.2), positive again above M ~ 2.35
     mach, full, s2 = roll_tables
     sup = mach > 1.0
+    print("full stack m_x_delta2 at M", mach, ":", np.round(full.m_x_delta[:, 1], 2))
     assert np.all(full.m_x_delta[sup, 1] < 0.0)
     assert np.all(s2.m_x_delta[:, 1] > 0.0)
     assert np.all(full.m_x_delta[:, 0] > 0.0)
@@ -126,6 +131,8 @@ def test_convergence_stage2(mach):
     # small difference of moments, moves 1.25 % at M 2 while the CP moves 0.4 %)
     cfg = rp.paper_stage2()
     a, b = _richardson(cfg, mach, 2.0, 1.75), _richardson(cfg, mach, 2.83, 1.75)
+    keys = ("cna", "xcp", "cma", "cmq", "clp", "cld1", "cxi1")
+    print(f"stage 2, M {mach}, change (%):", {k: round(100 * (b[k] / a[k] - 1), 2) for k in keys})
     for k in ("cna", "xcp", "cmq", "clp", "cld1", "cxi1"):
         assert b[k] == pytest.approx(a[k], rel=0.01), k
 
@@ -133,11 +140,11 @@ def test_convergence_stage2(mach):
 def test_convergence_full_stack_supersonic():
     # Richardson estimates from densities (1, 2) vs (1.41, 2.83) within 1 % (same criterion as
     # stage 2). Measured at M 2: CN_alpha -0.02 %, C_mq +0.67 %, C_lp +0.17 %, C_l_delta1
-    # +0.21 % (flat body image before issue 3: 3.8 % CN_alpha, 2 % C_mq; the flat flare /
-    # stage-1 body panels carried the slowly converging part of the alpha load, now carried by
-    # the doublet body). C_l_delta2 (-7 near the roll reversal) moves 7.5 %, not gated.
+    # +0.21 %. C_l_delta2 (-7 near the roll reversal) moves 7.5 %, not gated.
     cfg = rp.paper_full_stack()
     a, b = _richardson(cfg, 2.0, 2.0, 2.65), _richardson(cfg, 2.0, 2.83, 2.65)
+    keys = ("cna", "cmq", "clp", "cld0", "cld1")
+    print("full stack, M 2, change (%):", {k: round(100 * (b[k] / a[k] - 1), 2) for k in keys})
     for k in ("cna", "cmq", "clp", "cld0"):
         assert b[k] == pytest.approx(a[k], rel=0.01), k
 
