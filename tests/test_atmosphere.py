@@ -28,6 +28,7 @@ def ours_and_oracle():
 def test_state_matches_ambiance_to_1e6(ours_and_oracle, name, oracle_name):
     ours, oracle = ours_and_oracle
     error = np.max(np.abs(np.asarray(getattr(ours, name)) / getattr(oracle, oracle_name) - 1))
+    print(f"{name}: max relative difference from ambiance {error:.2e}")
     # T and mu share formulas with the ICAO/US76 standard; a differs only through R
     # (287.05287 in ambiance vs 8.31432/0.0289644 = 287.05312 here: 4.4e-7 in a).
     assert error < 1e-6, error
@@ -37,6 +38,7 @@ def test_state_matches_ambiance_to_1e6(ours_and_oracle, name, oracle_name):
 def test_pressure_density_match_ambiance(ours_and_oracle, name):
     ours, oracle = ours_and_oracle
     error = np.max(np.abs(np.asarray(getattr(ours, name)) / getattr(oracle, name) - 1))
+    print(f"{name}: max relative difference from ambiance {error:.2e}")
     # Not 1e-6: ambiance uses the ICAO layer-base pressures rounded to 6 significant figures
     # (e.g. 3.95639 Pa at 71 km vs US76's 3.956420: 7.6e-6), so the oracle itself is only good
     # to ~1e-5. The base pressures are checked against the US76 table to 1e-6 below.
