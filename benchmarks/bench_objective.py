@@ -18,7 +18,7 @@ from rocketjax import gradients, optimize, paper, sampling
 
 
 def closure_objective(mission, draws, distribution, options):
-    """The form before session 4: a fresh ``jax.jit`` closing over everything."""
+    """The earlier form, for comparison: a fresh ``jax.jit`` closing over everything."""
 
     def area_km2(cant_deg):
         stats = gradients.dispersion_statistics(

@@ -12,6 +12,7 @@ import argparse
 import math
 
 import equinox as eqx
+import numpy as np
 
 from rocketjax import nominal, paper_results
 from rocketjax.mission import Launch
@@ -52,6 +53,10 @@ def main():
                 abs(float(flight.position_G[-1, 1])) / 1e3,
                 abs(math.degrees(float(nominal.velocity_deflection(flight)[-1]))),
             )
+            if label == "non-spinning":
+                i = int(np.argmin(np.abs(np.asarray(flight.ts) - 0.5)))
+                early = math.degrees(float(nominal.body_axis_deflection(flight)[i]))
+                speed = float(flight.speed[i])
         mission = with_rail(nominal.paper_flight_mission(), length)
         _, cells = run_dispersion(mission, [[0.0, 0.0], [0.5, 0.0]], 100, seed=0)
         a0, a1 = (c["ellipse"]["area_km2"] for c in cells)
@@ -60,7 +65,8 @@ def main():
             f"{single['spinning'][0]:.1f} km, velocity deflection {single['non-spinning'][1]:.1f}"
             f" / {single['spinning'][1]:.1f} deg (non-spinning / spinning, paper 7.7 / 5.1 km, "
             f"27 / 21.5 deg); area {a0:.1f} km² at (0, 0), {a1:.1f} km² at δ1 = 0.5° "
-            f"(normalised {a1 / a0:.2f}; paper 167.8 km², 0.51)"
+            f"(normalised {a1 / a0:.2f}; paper 167.8 km², 0.51); non-spinning body-axis "
+            f"deflection at 0.5 s {abs(early):.1f} deg at {speed:.0f} m/s"
         )
 
 

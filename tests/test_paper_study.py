@@ -48,8 +48,8 @@ def test_stage_decomposition(grid):
     reason=(
         "non-spinning area 237 km² (400 draws; 223 with the paper-size 100 draws, seed 0) vs "
         "167.8 ± 30 %: most of the deflection builds up in the first second below 200 m/s, before "
-        "any aerodynamic restoring moment (no launch rail: a 3 m rail gave 80 km² with the "
-        "session-1 tables)"
+        "any aerodynamic restoring moment (no launch rail: a 3 m rail gives 80.6 km², "
+        "benchmarks/rail_case.py)"
     ),
 )
 def test_non_spinning_area_within_30_percent():
@@ -117,7 +117,7 @@ def test_single_case_spin_reduces_deflection(single_case):
     reason=(
         "lateral deflection 10.6 / 8.9 km and velocity deflection 47 / 38° (non-spinning / "
         "spinning) vs 7.7 / 5.1 km and 27 / 21.5°: the same early unguided phase as the area; "
-        "with a 3 m launch rail 6.6 / 5.0 km and 30 / 21° (session-1 tables)"
+        "with a 3 m launch rail 6.7 / 5.0 km and 30.9 / 21.4° (benchmarks/rail_case.py)"
     ),
 )
 def test_single_case_matches_paper(single_case):
