@@ -231,7 +231,7 @@ def main():
             {
                 "solver": solver,
                 "rtol": rtol,
-                "trajectories": 40,
+                "trajectories": int(c.shape[0] * p.shape[0]),
                 "first_call_s": first,
                 "warm_s": warm,
                 "max_release_error_m": err,
