@@ -2,7 +2,8 @@
 
 Data: tests/data/anf_dupuis1997_table8_6dof.csv (6-DOF fits; moments about 5.5 cal;
 lref = d, Sref = pi d^2/4; cx0 includes power-off base drag). Mach 1.2-3.5 (outside the
-transonic band), shots with DBSQ < 0.5 deg^2 excluded from the CN_alpha / x_cp gates (README).
+transonic band), shots with DBSQ < 0.5 deg^2 excluded from the CN_alpha / x_cp gates
+(tests/data/README.md).
 Range conditions for friction: 1 atm, 20 C (a = 343.2 m/s), d = 0.030 m.
 
 Supersonic C_N_alpha and zero-yaw C_X are gated per shot at 15 %, the band the aerodynamics

@@ -10,7 +10,8 @@ from rocketjax_panel.examples import PAPER_REFERENCE_LENGTH as L_REF
 
 
 def barrowman(cfg, mach):
-    """Barrowman (README sect. 3), written independently: returns (CN_alpha on S_REF, x_cp m)."""
+    """Barrowman's subsonic method (Barrowman and Barrowman, NARAM-8, 1966; Barrowman 1967),
+    written independently of the panel code: returns (CN_alpha on S_REF, x_cp m)."""
     beta = math.sqrt(1 - mach * mach)
     terms = []
     st = cfg.section_stations
