@@ -8,11 +8,11 @@ stage-1 cylinder 3.2-4.0 (d 0.235). Stage-1 fins: 4, span 0.22, chords 0.25/0.15
 4, span 0.15, chords 0.15/0.15, LE sweep 45 deg, root LE at 2.65 (tip TE at 2.95, just ahead of
 the stage-2 base at 3.0). Both fin sets lie in the same two planes ("+" cruciform).
 
-**Masses** (Table 1 and docs/reading_notes.md): stage 1 55.0 kg with 29.0 kg propellant (= 19,300 N x
-2.8 s / (190 s g0)); stage 2 37.0 kg with 14.7 kg propellant (= 5,950 N x 4.6 s / (190 s g0);
-Table 1's "14.7 kg without propellant" is read as the propellant mass, the reading consistent with
-Isp; ``paper_rocket(stage2_reading="dry")`` flies the other reading, 14.7 kg dry and 22.3 kg
-propellant, for which the stated Isp check is relaxed by giving the implied Isp).
+**Masses** (Table 1 and docs/reading_notes.md): stage 1 55.0 kg with 29.0 kg propellant (=
+19,300 N x 2.8 s / (190 s g0)); stage 2 37.0 kg with 14.7 kg propellant (= 5,950 N x 4.6 s /
+(190 s g0); Table 1's "14.7 kg without propellant" is read as the propellant mass, the reading
+consistent with Isp; ``paper_rocket(stage2_reading="dry")`` flies the other reading, 14.7 kg dry
+and 22.3 kg propellant, for which the stated Isp check is relaxed by giving the implied Isp).
 
 **Mass model** (the paper gives no centres of mass or inertias; component masses and shapes
 chosen to be physically plausible for a 0.12/0.235 m sounding rocket, propellant density

@@ -1,7 +1,7 @@
 """The paper's published numbers, for comparison (Sect. 3; Tables 2-5).
 
-The tables are printed headed "δ1 / δ2", but (``docs/reading_notes.md``) their rows are δ2 and their
-columns δ1. Here every table is stored as printed (``[row, column]``) and ``by_cant`` returns
+The tables are printed headed "δ1 / δ2", but (``docs/reading_notes.md``) their rows are δ2 and
+their columns δ1. Here every table is stored as printed (``[row, column]``) and ``by_cant`` returns
 it indexed ``[i_δ1, i_δ2]``.
 """
 
