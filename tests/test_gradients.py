@@ -3,9 +3,9 @@ finite differences on the same draws, and a physics check on σ_φ.
 
 Fixed steps (Tsit5, dt = 0.02 s) make the discretised statistic a smooth function of the
 parameters, so finite differences are meaningful (adaptive step control is piecewise constant in
-the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of at
-most 0.002-0.003° (``benchmarks/bench_ripple.py``, limited by its scan step), so a 1e-3° step
-would average over the ripple instead of differentiating it."""
+the parameters). Steps: 1e-3° in δ1, 1e-5° in δ2 — the area ripples with δ2 with a period of
+0.002-0.003° (``benchmarks/bench_ripple.py``), so a 1e-3° step would average over the ripple
+instead of differentiating it."""
 
 import jax
 import jax.numpy as jnp
