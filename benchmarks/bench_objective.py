@@ -21,7 +21,7 @@ from rocketjax.studies.paper import rocket as paper
 
 
 def closure_objective(mission, draws, uncertainty, options):
-    """The per-call form: a fresh ``jax.jit`` closing over everything."""
+    """The earlier form, for comparison: a fresh ``jax.jit`` closing over everything."""
 
     def area_km2(cant_deg):
         canted = eqx.tree_at(

@@ -1,6 +1,7 @@
 """Example geometry of the panel package's own tests (stations in m aft of the nose tip).
 
-* :func:`basic_finner`: the Army-Navy Basic Finner: 10 cal long, 10-degree half-angle cone
+* :func:`basic_finner`: the Army-Navy Basic Finner (``tests/data/anf_geometry.csv``):
+  10 cal long, 10-degree half-angle cone
   nose (0.5/tan 10 deg = 2.836 cal), cylinder, 4 rectangular 1 x 1 cal fins flush with the base,
   0.08 cal thick.
 
