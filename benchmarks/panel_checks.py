@@ -130,10 +130,12 @@ def anf():
 
 def eq21():
     """Eq. (21) with the shipped tables at the burnout speeds of the nominal flight."""
-    from rocketjax import nominal, paper
+    from rocketjax import flight_summary as nominal
+    from rocketjax.studies.paper import rocket as paper
+    from rocketjax.studies.paper.study import paper_flight_mission
 
     full, stage2 = paper.paper_aero()
-    mission = nominal.paper_flight_mission(cant1_deg=0.0, cant2_deg=0.0)
+    mission = paper_flight_mission(cant1_deg=0.0, cant2_deg=0.0)
     flight = nominal.fly(mission)
     flight.check()
     events = {e["name"]: e for e in nominal.summarise(mission, flight)["events"]}

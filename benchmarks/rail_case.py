@@ -14,9 +14,11 @@ import math
 import equinox as eqx
 import numpy as np
 
-from rocketjax import nominal, paper_results
+from rocketjax import flight_summary as nominal
 from rocketjax.mission import Launch
-from rocketjax.study import run_dispersion
+from rocketjax.studies.paper import published as paper_results
+from rocketjax.studies.paper.study import paper_flight_mission
+from rocketjax.studies.paper.study import run_cant_dispersion as run_dispersion
 
 
 def with_rail(mission, rail):
@@ -39,7 +41,7 @@ def main():
     for length in (0.0, rail):
         single = {}
         for label, cant in [("non-spinning", 0.0), ("spinning", 0.5)]:
-            mission = nominal.paper_flight_mission(
+            mission = paper_flight_mission(
                 cant,
                 cant,
                 case["phi1_deg"],
@@ -57,7 +59,7 @@ def main():
                 i = int(np.argmin(np.abs(np.asarray(flight.ts) - 0.5)))
                 early = math.degrees(float(nominal.body_axis_deflection(flight)[i]))
                 speed = float(flight.speed[i])
-        mission = with_rail(nominal.paper_flight_mission(), length)
+        mission = with_rail(paper_flight_mission(), length)
         _, cells = run_dispersion(mission, [[0.0, 0.0], [0.5, 0.0]], 100, seed=0)
         a0, a1 = (c["ellipse"]["area_km2"] for c in cells)
         print(
