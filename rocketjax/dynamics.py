@@ -165,6 +165,9 @@ def rigid_body_accelerations(mass_properties: MassProperties, force_body, moment
 #: of falling into an ever denser extrapolated atmosphere (its impact is taken at 0 m, from the
 #: samples above ground; ``phases``).
 FREEZE_HEIGHTS = (-1_000.0, -500.0)
+#: A centre of mass lower than this below the ground (m) is below it (round-off at the pad is
+#: not a ground contact).
+GROUND_TOLERANCE = 1e-6
 
 
 def underground_scale(altitude):
@@ -205,6 +208,16 @@ def vector_field(t, y, args):
         along = jnp.maximum(jnp.dot(rotation @ accel_centre_body + gravity, rail_direction), 0.0)
         accel_nose = jnp.where(on_rail, along * rail_direction, accel_nose)
         omega_dot = jnp.where(on_rail, 0.0, omega_dot)
+    else:
+        # On the pad (no rail): held down while the thrust does not lift the rocket (a thrust
+        # curve rising from 0); once the along-axis acceleration is positive it flies free.
+        pad, direction = launch_frame(mission)
+        on_pad = jnp.dot(y[0:3] - pad, direction) <= 0.0
+        along = jnp.dot(rotation @ accel_centre_body + gravity, direction)
+        held = on_pad & (along <= 0.0) & (jnp.dot(y[3:6], direction) <= 0.0)
+        accel_nose = jnp.where(held, 0.0, accel_nose)
+        omega_dot = jnp.where(held, 0.0, omega_dot)
+        q_dot = jnp.where(held, 0.0, q_dot)
     scale = underground_scale(info["altitude"])
     return scale * jnp.concatenate([y[3:6], accel_nose, q_dot, omega_dot])
 

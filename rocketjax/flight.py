@@ -17,7 +17,7 @@ import optimistix as optx
 from jaxtyping import Array, Bool, Float, Int
 
 from . import quaternion
-from .dynamics import outputs
+from .dynamics import GROUND_TOLERANCE, outputs
 from .mission import Mission
 from .phases import integrate_block
 
@@ -183,7 +183,7 @@ def simulate(mission: Mission, ts, options: SolverOptions | None = None) -> Flig
     # The flight ends at ground contact: times after the first one with the centre of mass
     # below the ground (kept to locate the contact; the solver's last step overshoots it) are not
     # part of it, and are NaN.
-    below = derived["altitude"] < 0.0
+    below = derived["altitude"] < -GROUND_TOLERANCE
     after = jnp.cumsum(below) - below > 0
     derived = jax.tree.map(
         lambda x: jnp.where(after.reshape(after.shape + (1,) * (x.ndim - 1)), jnp.nan, x),

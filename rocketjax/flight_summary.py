@@ -5,6 +5,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
+from .dynamics import GROUND_TOLERANCE
 from .flight import Flight, SolverOptions, simulate
 from .mission import Mission
 
@@ -107,7 +108,7 @@ def summarise(mission: Mission, flight: Flight) -> dict:
         "release": release,
         "impacts": impacts,
         # up to ground contact (where it is 0: the flight ends there)
-        "min_altitude_m": float(np.nanmin(np.where(altitude < 0.0, 0.0, altitude))),
+        "min_altitude_m": float(np.nanmin(np.where(altitude < -GROUND_TOLERANCE, 0.0, altitude))),
         "max_spin_rad_s": max_spin,
         "events": events,
         "solver": solver,
@@ -120,7 +121,7 @@ def ground_impact(flight: Flight):
     history point above the ground and the first below by the cubic Hermite interpolant of the
     positions and velocities (the same as ``montecarlo.outputs.Impact``)."""
     altitude = np.asarray(flight.altitude)
-    below = np.flatnonzero(altitude < 0.0)
+    below = np.flatnonzero(altitude < -GROUND_TOLERANCE)
     if below.size == 0:
         return None
     i = int(below[0])

@@ -29,6 +29,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
+from ..dynamics import GROUND_TOLERANCE
 from ..dynamics import outputs as state_outputs
 from ..phases import member_mission
 
@@ -82,7 +83,7 @@ class Release(AbstractOutput):
         )
         # a member whose centre of mass went below the ground before the release time has no
         # release point: never extrapolated (NaN, counted as impacted before release)
-        landed = _landed_by(samples, last.t_end, last.t1) | (altitude < 0.0)
+        landed = _landed_by(samples, last.t_end, last.t1) | (altitude < -GROUND_TOLERANCE)
         nan = jnp.where(landed, jnp.nan, 1.0)
         return {
             "position_m": position * nan[:, None],
@@ -101,7 +102,7 @@ def _landed_by(samples, t_end, t1):
     below ground."""
     stopped = t_end < t1 - 1e-9 * jnp.maximum(1.0, jnp.abs(t1))
     if any(s is not None and "altitude" in s for s in samples):
-        below = jnp.any(_all_samples(samples, "altitude") < 0.0, axis=0)
+        below = jnp.any(_all_samples(samples, "altitude") < -GROUND_TOLERANCE, axis=0)
         return stopped | below
     return stopped
 
@@ -262,7 +263,7 @@ class Impact(AbstractOutput):
                 }
             )
         series = {f: jnp.concatenate([p[f] for p in parts]) for f in IMPACT_FIELDS}
-        below = series["altitude"] < 0.0
+        below = series["altitude"] < -GROUND_TOLERANCE
         impacted = jnp.any(below, axis=0)
         index = jnp.clip(jnp.argmax(below, axis=0), 1, below.shape[0] - 1)
 
