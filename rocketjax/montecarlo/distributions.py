@@ -173,7 +173,13 @@ class ThrustMisalignment(eqx.Module):
         if self.antithetic_upper_stages:
             if num_draws % 2:
                 raise ValueError(f"num_draws = {num_draws}; antithetic pairs need an even number")
-            plain = eqx.tree_at(lambda d: d.antithetic_upper_stages, self, False)
+            plain = ThrustMisalignment(
+                angle_std=self.angle_std,
+                azimuth_low=self.azimuth_low,
+                azimuth_high=self.azimuth_high,
+                stratified_azimuths=self.stratified_azimuths,
+                stage_mask=self.stage_mask,
+            )
             half = plain.standard(key, num_draws // 2)
             sign = jnp.ones(self.num_stages).at[1:].set(-1.0)
             return MisalignmentDraws(
