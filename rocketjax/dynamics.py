@@ -163,8 +163,9 @@ def rigid_body_accelerations(mass_properties: MassProperties, force_body, moment
 #: Below the ground the state is frozen smoothly between these heights of the centre of mass
 #: (m): a flight that has hit the ground while others of its block fly on stops there instead
 #: of falling into an ever denser extrapolated atmosphere (its impact is taken at 0 m, from the
-#: samples above ground; ``phases``).
-FREEZE_HEIGHTS = (-1_000.0, -500.0)
+#: samples around it; ``phases``). Deep enough that the solver's last step past the ground,
+#: hundreds of metres at impact speeds, stays in the smooth continuation of the flight.
+FREEZE_HEIGHTS = (-10_000.0, -5_000.0)
 #: A centre of mass lower than this below the ground (m) is below it (round-off at the pad is
 #: not a ground contact).
 GROUND_TOLERANCE = 1e-6
@@ -210,9 +211,11 @@ def vector_field(t, y, args):
         omega_dot = jnp.where(on_rail, 0.0, omega_dot)
     else:
         # On the pad (no rail): held down while the thrust does not lift the rocket (a thrust
-        # curve rising from 0); once the along-axis acceleration is positive it flies free.
-        pad, direction = launch_frame(mission)
-        on_pad = jnp.dot(y[0:3] - pad, direction) <= 0.0
+        # curve rising from 0); once the along-axis acceleration is positive it flies free. On
+        # the pad the body has not turned, so its axis is the launch direction.
+        direction = rotation[:, 0]
+        centre = info["position_centre"]
+        on_pad = (info["altitude"] <= GROUND_TOLERANCE) & (jnp.hypot(centre[0], centre[1]) < 1.0)
         along = jnp.dot(rotation @ accel_centre_body + gravity, direction)
         held = on_pad & (along <= 0.0) & (jnp.dot(y[3:6], direction) <= 0.0)
         accel_nose = jnp.where(held, 0.0, accel_nose)

@@ -144,7 +144,16 @@ def ground_impact(flight: Flight):
         else:
             high = mid
     s = 0.5 * (low + high)
-    velocity = (1 - s) * v[i - 1] + s * v[i]
+
+    def rate(f0, f1, d0, d1):
+        return (
+            (6 * s**2 - 6 * s) * f0 / dt
+            + (3 * s**2 - 4 * s + 1) * d0
+            + (-6 * s**2 + 6 * s) * f1 / dt
+            + (3 * s**2 - 2 * s) * d1
+        )
+
+    velocity = np.array([rate(p[i - 1, k], p[i, k], v[i - 1, k], v[i, k]) for k in range(3)])
     return {
         "t_s": float(ts[i - 1] + s * dt),
         "x_m": float(hermite(s, p[i - 1, 0], p[i, 0], v[i - 1, 0], v[i, 0])),

@@ -24,7 +24,7 @@ import equinox as eqx
 import jax
 import jax.numpy as jnp
 
-from .dynamics import centre_altitude, initial_state, outputs, vector_field
+from .dynamics import initial_state, outputs, vector_field
 from .mission import Mission
 
 #: Quantities that the samples of a phase can hold (see :func:`sample_quantities`).
@@ -119,19 +119,13 @@ def _sampler(index: int, fields: tuple):
     return fn
 
 
-def _ground_event(index: int):
-    """Continuous event: the highest member's centre of mass GROUND_EVENT_DEPTH below ground."""
+def _ground_event(depth: float):
+    """Event: every member's nose tip more than ``depth`` (m) below the ground, which puts every
+    centre of mass at least GROUND_EVENT_DEPTH below it (``depth`` = the vehicle's length +
+    GROUND_EVENT_DEPTH). The nose tip is the state itself: no force evaluation per step."""
 
-    def cond(t, y, args, **kwargs):  # diffrax passes t (here the phase's τ), y, args by name
-        tau = t
-        shared, varying = args
-
-        def member(yi, vi):
-            mission = member_mission(shared, vi)
-            phase = _member_phase(mission, index)
-            return centre_altitude(phase.t0 + tau * (phase.t1 - phase.t0), yi, mission, phase)
-
-        return jnp.max(_map_members(member, y, varying)) + GROUND_EVENT_DEPTH
+    def cond(t, y, args, **kwargs):  # diffrax passes t, y, args by name
+        return jnp.max(-y[:, 2]) + depth
 
     # No root find: optimistix's closure conversion fails under shard_map, and the step that
     # crosses is enough (impacts are located from the samples; results must not depend on the
@@ -198,6 +192,9 @@ def integrate_block(
         shared, None if varying is None else jax.tree.map(lambda x: x[0], varying)
     )
     phase_specs = first.phases()
+    # static geometry: the full stack's length, m
+    length = sum(float(s.length) for s in first.rocket.body_sections(0))
+    event_depth = length + GROUND_EVENT_DEPTH
     solver = solver_options.make_solver()
     fixed = solver_options.fixed_step
     if fixed is None:
@@ -246,7 +243,7 @@ def integrate_block(
             stepsize_controller=controller,
             max_steps=solver_options.max_steps,
             adjoint=solver_options.make_adjoint(),
-            event=_ground_event(index) if ground else None,
+            event=_ground_event(event_depth) if ground else None,
             throw=False,
         )
         event = solution.result == diffrax.RESULTS.event_occurred

@@ -131,3 +131,47 @@ def test_rectangular_curve_flies_like_the_constant_thrust_motor():
     assert math.isclose(
         float(curve_motor.specific_impulse), float(solid.specific_impulse), rel_tol=1e-3
     )
+
+
+def test_pad_holds_the_rocket_until_the_thrust_lifts_it():
+    """A thrust curve rising linearly from 0 N: the rocket (no rail, vertical) stays on the pad
+    until the thrust exceeds its weight, then climbs; it never sinks below the pad."""
+    from rocketjax.constants import STANDARD_GRAVITY
+    from rocketjax.studies.paper import rocket as paper
+
+    mission = paper.validation_mission(lateral_force=0.0)
+    solid = mission.rocket.stages[0].motor
+    ramp, peak, burn = 1.0, 30_000.0, float(solid.burn_time)
+    motor = TabulatedMotor(
+        time=[0.0, ramp, burn - 0.01, burn],
+        thrust_curve=[0.0, peak, peak, 0.0],
+        propellant_mass=solid.propellant_mass,
+        grain_station=solid.grain_station,
+        grain_length=solid.grain_length,
+        grain_outer_radius=solid.grain_outer_radius,
+        grain_inner_radius=solid.grain_inner_radius,
+        nozzle_exit_station=solid.nozzle_exit_station,
+    )
+    mission = eqx.tree_at(lambda m: m.rocket.stages[0].motor, mission, motor)
+    ts = jnp.linspace(0.0, burn, 2001)
+    flight = jax.jit(lambda m: rj.simulate(m, ts, rj.SolverOptions(rtol=1e-10, atol=1e-10)))(
+        mission
+    )
+    flight.check()
+    altitude, t = np.asarray(flight.altitude), np.asarray(flight.ts)
+    assert np.all(altitude >= -1e-9)
+    # lift-off when F(t) = m(t) g: the mass falls by the burnt propellant, ∝ ∫F
+    mass0 = float(mission.rocket.mass_properties(0, [solid.propellant_mass]).mass)
+    curve_impulse = 0.5 * peak * ramp + peak * (burn - 0.01 - ramp) + 0.5 * peak * 0.01
+    burnt = lambda tt: float(solid.propellant_mass) * 0.5 * peak / ramp * tt**2 / curve_impulse
+    lift = [
+        tt
+        for tt in np.linspace(0, ramp, 100_001)
+        if peak * tt / ramp > (mass0 - burnt(tt)) * STANDARD_GRAVITY
+    ][0]
+    on_pad = t < lift - 1e-3
+    # held within the hold's tolerance (rocketjax.dynamics.GROUND_TOLERANCE = 1e-6 m, times 2
+    # for the solver's step across its edge)
+    assert np.all(np.abs(altitude[on_pad]) <= 2e-6)
+    # after lift-off it climbs (1 mm within 0.1 s of it, on the ramp's small excess thrust)
+    assert altitude[np.searchsorted(t, lift + 0.1)] > 1e-3

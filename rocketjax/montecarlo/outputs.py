@@ -223,6 +223,17 @@ def _hermite(s, dt, f0, f1, d0, d1):
     )
 
 
+def _hermite_rate(s, dt, f0, f1, d0, d1):
+    """Time derivative of the Hermite interpolant at s."""
+    s2 = s * s
+    return (
+        (6 * s2 - 6 * s) * f0 / dt
+        + (3 * s2 - 4 * s + 1) * d0
+        + (-6 * s2 + 6 * s) * f1 / dt
+        + (3 * s2 - 2 * s) * d1
+    )
+
+
 def _hermite_root(dt, h0, h1, d0, d1, iterations=50):
     """The s in [0, 1] where the Hermite interpolant of h (h0 >= 0 > h1) crosses 0: bisection,
     which always converges on the bracket (to 2^-50 of the interval)."""
@@ -278,8 +289,13 @@ class Impact(AbstractOutput):
         s = _hermite_root(dt, *ends["altitude"], -ends["vz"][0], -ends["vz"][1])
         x = _hermite(s, dt, *ends["x"], *ends["vx"])
         y = _hermite(s, dt, *ends["y"], *ends["vy"])
+        z = {"x": ends["x"], "y": ends["y"], "z": tuple(-h for h in ends["altitude"])}
         velocity = jnp.stack(
-            [(1 - s) * ends[v][0] + s * ends[v][1] for v in ("vx", "vy", "vz")], -1
+            [
+                _hermite_rate(s, dt, *z[p], *ends[v])
+                for p, v in zip("xyz", ("vx", "vy", "vz"), strict=True)
+            ],
+            -1,
         )
         nan = jnp.where(impacted, 1.0, jnp.nan)
         return {
