@@ -209,7 +209,7 @@ def vector_field(t, y, args):
         along = jnp.maximum(jnp.dot(rotation @ accel_centre_body + gravity, rail_direction), 0.0)
         accel_nose = jnp.where(on_rail, along * rail_direction, accel_nose)
         omega_dot = jnp.where(on_rail, 0.0, omega_dot)
-    else:
+    elif mission.pad_hold:
         # On the pad (no rail): held down while the thrust does not lift the rocket (a thrust
         # curve rising from 0); once the along-axis acceleration is positive it flies free. On
         # the pad the body has not turned, so its axis is the launch direction.

@@ -16,6 +16,7 @@ from jaxtyping import Array, Float
 
 from ._validate import _concrete, check_range
 from .aero import AeroTable
+from .constants import STANDARD_GRAVITY
 from .environment import Environment
 from .rocket import Rocket
 
@@ -126,6 +127,7 @@ class Mission(eqx.Module):
                         f"Mission.aero[{k}] has {table.num_fin_sets} fin-set columns; the rocket "
                         f"has {len(self.rocket.fin_sets)} fin sets"
                     )
+        self._check_lift_off()
         phases = self.phases()
         release = _concrete(self.timeline.release_time)
         last_burnout = _concrete(phases[-1].t0)
@@ -135,10 +137,42 @@ class Mission(eqx.Module):
                 f"{float(last_burnout)} s"
             )
 
+    def _check_lift_off(self):
+        """A constant thrust must exceed the weight's component along the launch direction at
+        ignition (else the rocket would sink into the pad)."""
+        from .motor import SolidMotor
+
+        motor = self.rocket.stages[0].motor
+        if not isinstance(motor, SolidMotor):
+            return
+        values = [_concrete(v) for v in (motor.thrust, self.launch.elevation)]
+        if any(v is None for v in values):
+            return
+        propellant = [_concrete(s.motor.propellant_mass) for s in self.rocket.stages]
+        if any(p is None for p in propellant):
+            return
+        mass = float(self.rocket.mass_properties(0, propellant).mass)
+        weight = mass * STANDARD_GRAVITY * math.sin(float(values[1]))
+        if float(values[0]) <= weight:
+            raise ValueError(
+                f"Rocket.stages[0].motor.thrust = {float(values[0]):.1f} N does not lift the "
+                f"rocket: the lift-off weight along the launch direction is {weight:.1f} N "
+                f"(allowed: thrust > {weight:.1f} N)"
+            )
+
     @property
     def launch_rail(self) -> bool:
         """Whether the flight starts on a launch rail (static)."""
         return self.launch.rail_length > 0.0
+
+    @property
+    def pad_hold(self) -> bool:
+        """Whether the right-hand side holds the rocket on the pad until its thrust lifts it
+        (static): without a rail, for a first-stage thrust curve (it rises from 0 N). A
+        constant thrust lifts the rocket at once or is refused (``__check_init__``)."""
+        from .motor import TabulatedMotor
+
+        return not self.launch_rail and isinstance(self.rocket.stages[0].motor, TabulatedMotor)
 
     def phases(self) -> list[PhaseSpec]:
         """The integration phases in order (static structure, traced times)."""
