@@ -10,7 +10,8 @@ import pytest
 import rocketjax_panel as rp
 
 import rocketjax as rj
-from rocketjax import components, paper
+from rocketjax import components
+from rocketjax.studies.paper import rocket as paper
 
 
 def test_one_set_of_classes():
