@@ -148,7 +148,9 @@ EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name, stages", [("single_stage", 1), ("three_stage", 3)])
+@pytest.mark.parametrize(
+    "name, stages", [("single_stage", 1), ("single_stage_curve_wind", 1), ("three_stage", 3)]
+)
 def test_example_rockets_fly_and_disperse_from_the_cli(name, stages):
     rocket = str(EXAMPLES / f"{name}.toml")
     flight = _json_command("fly", "--rocket", rocket, "--json")

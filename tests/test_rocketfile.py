@@ -384,3 +384,50 @@ def test_table_command_builds_every_configuration(tmp_path):
     three = _write(tmp_path, _TINY.replace("count = 4", "count = 3"), "three.toml")
     assert main([str(three), "--out", str(tmp_path / "out3")]) == 2
     assert not (tmp_path / "out3").exists()
+
+
+def test_thrust_curve_motor_and_environment_sections():
+    """``type = "curve"`` reads the RASP file next to the rocket file; ``[environment]`` gives
+    the site, the wind (bearing it blows from, degrees) and the atmosphere."""
+    import math
+
+    from rocketjax.environment import ConstantWind
+    from rocketjax.io.motorfile import read_motor_file
+    from rocketjax.motor import TabulatedMotor
+
+    loaded = load_rocket_file(EXAMPLES / "single_stage_curve_wind.toml", aero=False)
+    motor = loaded.mission.rocket.stages[0].motor
+    assert isinstance(motor, TabulatedMotor)
+    curve = read_motor_file(EXAMPLES / "motors" / "Cesaroni_M1670.eng")
+    # the file's own curve, exactly (the propellant mass is the file's override)
+    np.testing.assert_array_equal(np.asarray(motor.thrust_curve), curve.thrust)
+    assert float(motor.total_impulse) == pytest.approx(curve.total_impulse, rel=1e-12)
+    assert float(motor.propellant_mass) == 2.9559
+    environment = loaded.mission.environment
+    assert isinstance(environment.wind, ConstantWind)
+    assert float(environment.wind.speed) == 5.0
+    assert float(environment.wind.direction_from) == pytest.approx(math.radians(90.0))
+    assert float(environment.site.altitude) == 1400.0
+    paths = [entry["path"] for entry in loaded.uncertainty]
+    assert "environment.wind.speed" in paths and "rocket.stages[0].motor.impulse_scale" in paths
+
+
+@pytest.mark.parametrize(
+    "section, message",
+    [
+        ('[environment.wind]\ntype = "gale"\n', r"environment.wind.type = 'gale'"),
+        (
+            '[environment.wind]\ntype = "constant"\nspeed_m_s = 500.0\nfrom_deg = 0.0\n',
+            r"environment.wind.speed_m_s = 500.0 is outside the allowed range",
+        ),
+        ("[environment.site]\nlatitude_deg = 95.0\n", r"environment.site.latitude_deg = 95.0"),
+    ],
+)
+def test_bad_environment_sections_are_named(tmp_path, section, message):
+    text = (EXAMPLES / "single_stage.toml").read_text()
+    text = text.replace("[aero]", section + "\n[aero]", 1)
+    text = text.replace('"tables/single_stage_0.npz"', f'"{EXAMPLES}/tables/single_stage_0.npz"')
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(RocketFileError, match=message):
+        load_rocket_file(path, aero=False)

@@ -21,6 +21,16 @@ import jax.numpy as jnp
 import numpy as np
 
 from .. import components
+from ..environment import (
+    ConstantWind,
+    Environment,
+    NoWind,
+    PowerLawWind,
+    Site,
+    StandardAtmosphere,
+    TableAtmosphere,
+    TableWind,
+)
 from ..geometry import (
     MAX_CANT,
     MAX_FINS,
@@ -32,7 +42,7 @@ from ..geometry import (
     Transition,
 )
 from ..mission import Launch, Mission, Timeline
-from ..motor import MAX_MISALIGNMENT, SolidMotor
+from ..motor import MAX_MISALIGNMENT, SolidMotor, TabulatedMotor
 from ..rocket import Rocket, Stage
 from ._keys import RocketFileError, Table
 from .uncertainty import parse_uncertainty
@@ -43,7 +53,9 @@ _MAX_CANT_DEG = math.degrees(MAX_CANT)
 _MAX_MISALIGNMENT_DEG = math.degrees(MAX_MISALIGNMENT)
 #: Tolerance on stations and diameters that must agree, m.
 _TOL = 1e-9
-MOTOR_TYPES = ("constant",)
+MOTOR_TYPES = ("constant", "curve")
+WIND_TYPES = ("none", "constant", "power_law", "table")
+ATMOSPHERE_TYPES = ("us76", "table")
 SECTION_TYPES = ("nose", "cylinder", "transition")
 COMPONENT_TYPES = ("tube", "solid_cylinder", "point_mass", "fins", "given")
 #: Panel-density range accepted by ``[aero] panel_density``.
@@ -202,15 +214,46 @@ def _structure(stage: Table, extent):
     return components.combine(parts)
 
 
+def _curve_motor(t: Table, positive):
+    """``type = "curve"``: a RASP ``.eng`` or CSV thrust curve (``file``, relative to the rocket
+    file); the propellant mass from the file's header unless given."""
+    from .motorfile import MotorFileError, read_motor_file
+
+    source = t.string("file")
+    path = _resolve(source, Path(t.file).parent)
+    try:
+        curve = read_motor_file(path)
+    except (MotorFileError, OSError) as err:
+        problem = f"cannot be read as a thrust curve ({err})"
+        raise t.error("file", problem, "an .eng or .csv file") from None
+    default_mass = curve.propellant_mass
+    mass = t.number(
+        "propellant_mass_kg", default_mass, unit="kg", required=default_mass is None, **positive
+    )
+    return dict(
+        time=curve.time,
+        thrust_curve=curve.thrust,
+        propellant_mass=mass,
+        impulse_scale=t.number("impulse_scale", 1.0, low=0.5, high=1.5),
+        time_scale=t.number("time_scale", 1.0, low=0.5, high=1.5),
+        name=source,
+    )
+
+
 def _motor(t: Table, extent):
-    t.string("type", "constant", choices=MOTOR_TYPES)
+    kind = t.string("type", "constant", choices=MOTOR_TYPES)
     station = dict(low=extent[0] - _TOL, high=extent[1] + _TOL, unit="m")
     positive = dict(low=0.0, low_open=True)
-    kwargs = dict(
-        thrust=t.number("thrust_n", unit="N", **positive),
-        burn_time=t.number("burn_time_s", unit="s", **positive),
-        specific_impulse=t.number("specific_impulse_s", unit="s", **positive),
-        propellant_mass=t.number("propellant_mass_kg", unit="kg", **positive),
+    if kind == "curve":
+        kwargs = _curve_motor(t, positive)
+    else:
+        kwargs = dict(
+            thrust=t.number("thrust_n", unit="N", **positive),
+            burn_time=t.number("burn_time_s", unit="s", **positive),
+            specific_impulse=t.number("specific_impulse_s", unit="s", **positive),
+            propellant_mass=t.number("propellant_mass_kg", unit="kg", **positive),
+        )
+    kwargs.update(
         grain_station=t.number("grain_station_m", **station),
         grain_length=t.number("grain_length_m", unit="m", **positive),
         grain_outer_radius=t.number("grain_outer_radius_m", unit="m", **positive),
@@ -224,7 +267,77 @@ def _motor(t: Table, extent):
         t.number("misalignment_azimuth_deg", 0.0, low=-360.0, high=360.0, unit="deg")
     )
     t.done()
-    return _wrap(t, t.path, lambda: SolidMotor(**kwargs))
+    motor = TabulatedMotor if kind == "curve" else SolidMotor
+    return _wrap(t, t.path, lambda: motor(**kwargs))
+
+
+def _environment(t: Table | None) -> Environment:
+    """``[environment]`` (optional): ``[environment.site]`` (``latitude_deg``,
+    ``longitude_deg``, ``altitude_m``), ``[environment.wind]`` (``type`` = none | constant |
+    power_law | table; ``speed_m_s`` and ``from_deg``, the bearing the wind blows from;
+    power law: ``reference_height_m``, ``exponent``; table: lists ``height_m``, ``speed_m_s``,
+    ``from_deg``), ``[environment.atmosphere]`` (``type`` = us76 | table; table: lists
+    ``altitude_m`` above sea level, ``temperature_k`` and ``pressure_pa`` or
+    ``density_kg_m3``)."""
+    if t is None:
+        return Environment()
+    site_t = t.table("site", required=False)
+    site = Site()
+    if site_t is not None:
+        lat = site_t.number("latitude_deg", 0.0, low=-90.0, high=90.0, unit="deg")
+        lon = site_t.number("longitude_deg", 0.0, low=-180.0, high=180.0, unit="deg")
+        alt = site_t.number("altitude_m", 0.0, low=-500.0, high=9_000.0, unit="m")
+        site_t.done()
+        site = Site(math.radians(lat), math.radians(lon), alt)
+    wind_t = t.table("wind", required=False)
+    wind = NoWind()
+    if wind_t is not None:
+        kind = wind_t.string("type", choices=WIND_TYPES)
+        speed = dict(low=0.0, high=200.0, unit="m/s")
+        bearing = dict(low=-360.0, high=360.0, unit="deg")
+        if kind == "constant":
+            wind = ConstantWind(
+                wind_t.number("speed_m_s", **speed),
+                math.radians(wind_t.number("from_deg", **bearing)),
+            )
+        elif kind == "power_law":
+            wind = PowerLawWind(
+                wind_t.number("speed_m_s", **speed),
+                math.radians(wind_t.number("from_deg", **bearing)),
+                wind_t.number("reference_height_m", 10.0, low=0.0, low_open=True, unit="m"),
+                wind_t.number("exponent", 1.0 / 7.0, low=0.0, high=1.0),
+            )
+        elif kind == "table":
+            heights = wind_t.numbers("height_m", low=0.0, unit="m")
+            n = len(heights)
+            wind = _wrap(
+                wind_t,
+                wind_t.path,
+                lambda: TableWind(
+                    heights,
+                    wind_t.numbers("speed_m_s", length=n, **speed),
+                    [math.radians(v) for v in wind_t.numbers("from_deg", length=n, **bearing)],
+                ),
+            )
+        wind_t.done()
+    air_t = t.table("atmosphere", required=False)
+    atmosphere = StandardAtmosphere()
+    if air_t is not None:
+        kind = air_t.string("type", choices=ATMOSPHERE_TYPES)
+        if kind == "table":
+            altitude = air_t.numbers("altitude_m", low=-1_000.0, high=200_000.0, unit="m")
+            n = len(altitude)
+            temperature = air_t.numbers("temperature_k", length=n, low=100.0, high=400.0)
+            if air_t.has("pressure_pa"):
+                pressure = air_t.numbers("pressure_pa", length=n, low=0.0, low_open=True)
+                make = lambda: TableAtmosphere(altitude, temperature, pressure)
+            else:
+                density = air_t.numbers("density_kg_m3", length=n, low=0.0, low_open=True)
+                make = lambda: TableAtmosphere.from_density(altitude, temperature, density)
+            atmosphere = _wrap(air_t, air_t.path, make)
+        air_t.done()
+    t.done()
+    return Environment(atmosphere=atmosphere, wind=wind, site=site)
 
 
 # --- the rocket -----------------------------------------------------------------------------
@@ -424,7 +537,7 @@ def read_rocket_file(path):
     """Parse and check ``path`` without loading or building any table.
 
     **Returns:** ``(name, description, rocket, launch, timeline, aero_spec, uncertainty_tables,
-    raw_bytes)``; raises :class:`RocketFileError`."""
+    uncertainty_file, raw_bytes, environment)``; raises :class:`RocketFileError`."""
     path = Path(path)
     try:
         raw = path.read_bytes()
@@ -443,6 +556,7 @@ def read_rocket_file(path):
     rocket, stage_tables = _rocket(top)
     launch = _launch(top.table("launch"))
     timeline = _timeline(top.table("timeline"), rocket)
+    environment = _environment(top.table("environment", required=False))
     aero_table = top.table("aero")
     aero = _aero(aero_table, rocket, path.parent)
     if aero.build:
@@ -454,7 +568,18 @@ def read_rocket_file(path):
             "(allowed: one of them)"
         )
     top.done()
-    return name, description, rocket, launch, timeline, aero, entries, uncertainty_file, raw
+    return (
+        name,
+        description,
+        rocket,
+        launch,
+        timeline,
+        aero,
+        entries,
+        uncertainty_file,
+        raw,
+        environment,
+    )
 
 
 def load_rocket_file(path, *, aero: bool = True, progress: bool = True, cache_dir=None):
@@ -476,11 +601,13 @@ def load_rocket_file(path, *, aero: bool = True, progress: bool = True, cache_di
     from .uncertainty import load_uncertainty_file
 
     path = Path(path)
-    name, description, rocket, launch, timeline, spec, entries, unc_file, raw = read_rocket_file(
-        path
+    name, description, rocket, launch, timeline, spec, entries, unc_file, raw, environment = (
+        read_rocket_file(path)
     )
     # check the uncertainty paths against the mission's structure before any table work
-    skeleton = Mission(rocket=rocket, timeline=timeline, launch=launch, aero=None)
+    skeleton = Mission(
+        rocket=rocket, timeline=timeline, launch=launch, aero=None, environment=environment
+    )
     if unc_file:
         uncertainty = load_uncertainty_file(_resolve(unc_file, path.parent), skeleton)
     else:
@@ -514,7 +641,13 @@ def load_rocket_file(path, *, aero: bool = True, progress: bool = True, cache_di
     mission = skeleton
     if tables is not None:
         try:
-            mission = Mission(rocket=rocket, timeline=timeline, launch=launch, aero=tables)
+            mission = Mission(
+                rocket=rocket,
+                timeline=timeline,
+                launch=launch,
+                aero=tables,
+                environment=environment,
+            )
         except ValueError as err:
             raise RocketFileError(f"{path}: aero: {err}") from None
     return RocketFile(

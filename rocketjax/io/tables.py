@@ -27,7 +27,7 @@ def build_tables(rocket_file, out, *, names=None, panel_density=None, plots=Fals
     from .rocketfile import read_rocket_file
 
     path = Path(rocket_file)
-    _, _, rocket, _, _, spec, _, _, _ = read_rocket_file(path)
+    _, _, rocket, _, _, spec, _, _, _, _ = read_rocket_file(path)
     check_panel_support(rocket)  # before any panel work
     n = rocket.num_stages
     names = names or [f"{path.stem}_{k}" for k in range(n)]

@@ -43,6 +43,9 @@ ANGLE_FIELDS = frozenset(
         "roll",
         "fin_cants",
         "thrust_misalignment",
+        "direction_from",
+        "latitude",
+        "longitude",
         "thrust_misalignment_azimuth",
     }
 )
