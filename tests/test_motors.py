@@ -175,3 +175,63 @@ def test_pad_holds_the_rocket_until_the_thrust_lifts_it():
     assert np.all(np.abs(altitude[on_pad]) <= 2e-6)
     # after lift-off it climbs (1 mm within 0.1 s of it, on the ramp's small excess thrust)
     assert altitude[np.searchsorted(t, lift + 0.1)] > 1e-3
+
+
+def test_launch_rail_against_the_rocket_equation():
+    """On a rail (no aerodynamics, constant thrust, misaligned by φ = 1°) the rocket slides
+    without rotating: its body speed is the rocket equation along the rail with the thrust's
+    axial part, u cos φ ln(m0/m) - g sin(el) t, and it leaves the rail when the closed-form
+    travel u cos φ [t + (m/ṁ) ln(m/m0)] - g sin(el) t²/2 reaches the rail length (the rail
+    takes the lateral part)."""
+    from scipy.optimize import brentq
+
+    from rocketjax.constants import STANDARD_GRAVITY
+    from rocketjax.mission import Launch
+    from rocketjax.studies.paper import rocket as paper
+
+    base = paper.validation_mission(lateral_force=0.0)
+    elevation, rail = math.radians(80.0), 5.0
+    rocket = base.rocket.with_misalignment(0, math.radians(1.0), 0.3)
+    mission = eqx.tree_at(
+        lambda m: (m.rocket, m.launch),
+        base,
+        (rocket, Launch(elevation=elevation, rail_length=rail)),
+    )
+    motor = mission.rocket.stages[0].motor
+    ts = jnp.linspace(0.0, 1.0, 2001)
+    flight = jax.jit(lambda m: rj.simulate(m, ts, rj.SolverOptions(rtol=1e-11, atol=1e-11)))(
+        mission
+    )
+    flight.check()
+    m0 = float(mission.rocket.mass_properties(0, [motor.propellant_mass]).mass)
+    mdot = float(motor.mass_flow_rate)
+    u = float(motor.exhaust_velocity) * math.cos(float(motor.thrust_misalignment))
+    g = STANDARD_GRAVITY * math.sin(elevation)  # gravity at the pad (changes 1e-6 over 5 m)
+
+    def travel(t):
+        m = m0 - mdot * t
+        return u * (t + m / mdot * math.log(m / m0)) - 0.5 * g * t * t
+
+    t_exit = brentq(lambda t: travel(t) - rail, 1e-6, 1.0)
+    state = np.asarray(flight.state)
+    t = np.asarray(flight.ts)
+    nose0 = state[0, :3]
+    direction = np.array([math.cos(elevation), 0.0, -math.sin(elevation)])
+    travelled = (state[:, :3] - nose0) @ direction
+    on_rail = (t > 0) & (t < t_exit - 1e-3)
+    speed = np.linalg.norm(state[on_rail, 3:6], axis=1)
+    closed = u * np.log(m0 / (m0 - mdot * t[on_rail])) - g * t[on_rail]
+    # both exact for this model: the tolerance is the integrator's (rtol 1e-11) and g(h)'s
+    # 1e-6 change over the rail
+    np.testing.assert_allclose(speed, closed, rtol=1e-5)
+    np.testing.assert_allclose(travelled[on_rail], [travel(x) for x in t[on_rail]], atol=1e-5)
+    # no rotation on the rail: rates exactly zero, attitude unchanged
+    assert np.all(state[on_rail, 10:13] == 0.0)
+    np.testing.assert_array_equal(
+        state[on_rail, 6:10], np.broadcast_to(state[0, 6:10], (on_rail.sum(), 4))
+    )
+    # off the rail the misaligned thrust turns the rocket
+    assert np.abs(state[t > t_exit + 0.05, 10:13]).max() > 1e-3
+    i = int(np.searchsorted(travelled, rail))
+    s = (rail - travelled[i - 1]) / (travelled[i] - travelled[i - 1])
+    assert abs(t[i - 1] + s * (t[i] - t[i - 1]) - t_exit) < 1e-3  # sampled every 0.5 ms
