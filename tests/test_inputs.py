@@ -173,13 +173,19 @@ def test_copies_with_new_cant_or_misalignment_are_checked():
 
 
 def test_run_batch_checks_its_arrays_before_compiling():
-    from rocketjax.montecarlo.batch import run_batch
+    from rocketjax.montecarlo.batch import cant_grid, misalignment_draws, run_batch
 
     mission = paper.paper_mission()
     zeros = np.zeros((2, 2))
-    with pytest.raises(ValueError, match=r"run_batch\.cants = \[\[nan, 0\.0\]\]"):
-        run_batch(mission, [[math.nan, 0.0]], zeros, zeros)
-    with pytest.raises(ValueError, match=r"cants has shape \(1, 3\); expected \(cells, 2\)"):
-        run_batch(mission, [[0.0, 0.0, 0.0]], zeros, zeros)
-    with pytest.raises(ValueError, match=r"run_batch\.phi = .* \[-0\.174"):
-        run_batch(mission, [[0.0, 0.0]], np.full((2, 2), 0.5), zeros)
+    with pytest.raises(ValueError, match=r"cant grid\.cants = \[\[nan, 0\.0\]\]"):
+        cant_grid(mission, [[math.nan, 0.0]])
+    with pytest.raises(ValueError, match=r"cant grid has shape \(1, 3\); expected \(cells, 2\)"):
+        cant_grid(mission, [[0.0, 0.0, 0.0]])
+    with pytest.raises(ValueError, match=r"phi has shape \(2, 3\); expected \(draws, 2\)"):
+        misalignment_draws(mission, np.zeros((2, 3)), np.zeros((2, 3)))
+    # drawn values are range-checked at the batch's boundary, naming the leaf
+    too_large = misalignment_draws(mission, np.full((2, 2), 0.5), zeros)
+    with pytest.raises(
+        ValueError, match=r"stages\[0\]\.motor\.thrust_misalignment\.draws = .* \[-0\.174"
+    ):
+        run_batch(mission, too_large, cant_grid(mission, [[0.0, 0.0]]))
