@@ -33,6 +33,39 @@ _ISP_TOLERANCE = 0.02
 MAX_MISALIGNMENT = math.radians(10.0)
 
 
+def _check_grain_nozzle_misalignment(owner: str, motor) -> None:
+    """The checks both motor types share: propellant, grain, nozzle and misalignment."""
+    check_positive(owner, "propellant_mass", motor.propellant_mass, "kg")
+    check_nonnegative(owner, "grain_station", motor.grain_station, "m")
+    check_positive(owner, "grain_length", motor.grain_length, "m")
+    check_positive(owner, "grain_outer_radius", motor.grain_outer_radius, "m")
+    check_nonnegative(owner, "grain_inner_radius", motor.grain_inner_radius, "m")
+    check_less(
+        owner,
+        "grain_inner_radius",
+        motor.grain_inner_radius,
+        "grain_outer_radius",
+        motor.grain_outer_radius,
+        "m",
+    )
+    grain, exit_ = _concrete(motor.grain_station), _concrete(motor.nozzle_exit_station)
+    if grain is not None and exit_ is not None and exit_ < grain:
+        raise ValueError(
+            f"{owner}.nozzle_exit_station = {float(exit_)} m must be >= grain_station = "
+            f"{float(grain)} m (the nozzle exit is aft of the grain centre)"
+        )
+    check_nonnegative(owner, "nozzle_exit_diameter", motor.nozzle_exit_diameter, "m")
+    check_range(
+        owner,
+        "thrust_misalignment",
+        motor.thrust_misalignment,
+        -MAX_MISALIGNMENT,
+        MAX_MISALIGNMENT,
+        unit="rad",
+    )
+    check_range(owner, "thrust_misalignment_azimuth", motor.thrust_misalignment_azimuth)
+
+
 class SolidMotor(eqx.Module):
     """A solid motor. All fields SI (N, s, kg, m, rad); stations in m aft of the nose tip."""
 
@@ -54,35 +87,7 @@ class SolidMotor(eqx.Module):
         check_positive(name, "thrust", self.thrust, "N")
         check_positive(name, "burn_time", self.burn_time, "s")
         check_positive(name, "specific_impulse", self.specific_impulse, "s")
-        check_positive(name, "propellant_mass", self.propellant_mass, "kg")
-        check_nonnegative(name, "grain_station", self.grain_station, "m")
-        check_positive(name, "grain_length", self.grain_length, "m")
-        check_positive(name, "grain_outer_radius", self.grain_outer_radius, "m")
-        check_nonnegative(name, "grain_inner_radius", self.grain_inner_radius, "m")
-        check_less(
-            name,
-            "grain_inner_radius",
-            self.grain_inner_radius,
-            "grain_outer_radius",
-            self.grain_outer_radius,
-            "m",
-        )
-        grain, exit_ = _concrete(self.grain_station), _concrete(self.nozzle_exit_station)
-        if grain is not None and exit_ is not None and exit_ < grain:
-            raise ValueError(
-                f"SolidMotor.nozzle_exit_station = {float(exit_)} m must be >= grain_station = "
-                f"{float(grain)} m (the nozzle exit is aft of the grain centre)"
-            )
-        check_nonnegative(name, "nozzle_exit_diameter", self.nozzle_exit_diameter, "m")
-        check_range(
-            name,
-            "thrust_misalignment",
-            self.thrust_misalignment,
-            -MAX_MISALIGNMENT,
-            MAX_MISALIGNMENT,
-            unit="rad",
-        )
-        check_range(name, "thrust_misalignment_azimuth", self.thrust_misalignment_azimuth)
+        _check_grain_nozzle_misalignment(name, self)
         values = [_concrete(v) for v in (self.thrust, self.burn_time, self.propellant_mass)]
         isp = _concrete(self.specific_impulse)
         if isp is not None and all(v is not None for v in values):
@@ -193,28 +198,7 @@ class TabulatedMotor(eqx.Module):
                 raise ValueError(
                     f"{owner}.thrust = {thrust.tolist()} N: allowed: finite, >= 0, not all 0"
                 )
-        check_positive(owner, "propellant_mass", self.propellant_mass, "kg")
-        check_nonnegative(owner, "grain_station", self.grain_station, "m")
-        check_positive(owner, "grain_length", self.grain_length, "m")
-        check_positive(owner, "grain_outer_radius", self.grain_outer_radius, "m")
-        check_nonnegative(owner, "grain_inner_radius", self.grain_inner_radius, "m")
-        check_less(
-            owner,
-            "grain_inner_radius",
-            self.grain_inner_radius,
-            "grain_outer_radius",
-            self.grain_outer_radius,
-            "m",
-        )
-        check_range(
-            owner,
-            "thrust_misalignment",
-            self.thrust_misalignment,
-            -MAX_MISALIGNMENT,
-            MAX_MISALIGNMENT,
-            unit="rad",
-        )
-        check_range(owner, "thrust_misalignment_azimuth", self.thrust_misalignment_azimuth)
+        _check_grain_nozzle_misalignment(owner, self)
         check_range(owner, "impulse_scale", self.impulse_scale, 0.5, 1.5)
         check_range(owner, "time_scale", self.time_scale, 0.5, 1.5)
 
