@@ -178,13 +178,6 @@ def underground_scale(altitude):
     return s * s * (3.0 - 2.0 * s)
 
 
-def centre_altitude(t, y, mission: Mission, phase: PhaseSpec):
-    """Height of the current centre of mass above the launch point, m."""
-    mass_properties, _ = phase_mass_properties(mission, phase, t)
-    rotation = quaternion.to_matrix(y[6:10])
-    return -(y[2] + rotation[2] @ axis_point(mass_properties.centre_of_mass))
-
-
 def vector_field(t, y, args):
     """dy/dt for diffrax; ``args = (mission, phase)``. Frozen (smoothly) far below the ground:
     see ``FREEZE_HEIGHTS``."""

@@ -35,6 +35,7 @@ from .constants import (
     SUTHERLAND_BETA,
     SUTHERLAND_S,
 )
+from .gravity import gravity_vector_ground
 
 _SPECIFIC_GAS_CONSTANT = GAS_CONSTANT_US76 / AIR_MOLAR_MASS  # J/(kg K)
 
@@ -248,7 +249,4 @@ class Environment(eqx.Module):
 
     def gravity(self, height):
         """Gravity in G (m/s², shape (3,)) at ``height`` above the launch point."""
-        h = self.site.altitude + height
-        g = STANDARD_GRAVITY * (EARTH_RADIUS / (EARTH_RADIUS + h)) ** 2
-        zero = jnp.zeros_like(g)
-        return jnp.stack([zero, zero, g])
+        return gravity_vector_ground(self.site.altitude + height)
