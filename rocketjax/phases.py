@@ -95,7 +95,11 @@ def _block_field(index: int, frame: str = "body"):
 
         return _map_members(member, y, varying)
 
-    return field
+    # jitted so that diffrax's five traces of the field per solve (initial step size, the step,
+    # its stages) reuse one trace: tracing the paper grid's solver takes ~2 s less. XLA inlines
+    # the call: the compiled solver has the same fusions and runs as fast
+    # (``benchmarks/RESULTS.md``, fresh processes).
+    return eqx.filter_jit(field)
 
 
 def sample_quantities(t, y, mission: Mission, phase, fields: tuple):
