@@ -10,6 +10,8 @@ errors against the body-frame Dopri8 1e-10 reference: release points and 95 % el
     python benchmarks/bench_frame.py --no-reference --alternate 4  # timing only, interleaved
     python benchmarks/bench_frame.py --frames non_rolling --rtols 3e-5 1e-4 3e-4 \
         --reference-cache build/frame_reference.npz   # looser tolerances (reference kept)
+    python benchmarks/bench_frame.py --frames non_rolling --rtols 3e-5 3e-4 --pids 0,1 0.4,0.3
+                                                      # the step-size controller's coefficients
 
 Run from the repository root after ``pip install -e ".[test]"``.
 """
@@ -43,10 +45,16 @@ class SavedReference:
         self.release_position = jnp.asarray(release_position)
 
 
-def options(frame, solver, rtol):
+def options(frame, solver, rtol, pid=(0.0, 1.0)):
     return batch.BatchOptions(
         solver=rj.SolverOptions(
-            solver=solver, rtol=rtol, atol=rtol, max_steps=200_000, frame=frame
+            solver=solver,
+            rtol=rtol,
+            atol=rtol,
+            max_steps=200_000,
+            frame=frame,
+            pcoeff=pid[0],
+            icoeff=pid[1],
         ),
         progress=False,
     )
@@ -63,11 +71,17 @@ def main():
         "--alternate",
         type=int,
         default=0,
-        help="instead of the timed rows: compile both forms, then alternate this many warm calls "
-        "of each (fairer when the load changes)",
+        help="instead of the timed rows: compile every row (frames x rtols x pids), then "
+        "alternate this many warm calls of each (fairer when the load changes)",
     )
     parser.add_argument("--frames", nargs="*", default=["body", "non_rolling"])
     parser.add_argument("--rtols", nargs="*", type=float, default=[3e-5], help="Tsit5 rtol = atol")
+    parser.add_argument(
+        "--pids",
+        nargs="*",
+        default=["0,1"],
+        help="step-size controller coefficients 'pcoeff,icoeff' (each with every rtol)",
+    )
     parser.add_argument(
         "--reference-cache",
         default=None,
@@ -131,32 +145,36 @@ def main():
                 args.reference_cache,
                 **{f"{f}_release": np.asarray(r.release_position) for f, r in reference.items()},
             )
+    pids = [tuple(float(v) for v in pid.split(",")) for pid in args.pids]
+    rows = [(f, r, pid) for f in args.frames for r in args.rtols for pid in pids]
     if args.alternate:
-        frames = ("body", "non_rolling")
-        opts = {f: options(f, "tsit5", 3e-5) for f in frames}
-        for f in frames:
-            jax.block_until_ready(fly(opts[f]))
-        times = {f: [] for f in frames}
+        # every row compiled first, then their warm calls interleaved
+        names = [f"{f} rtol {r:g} pid {p[0]:g},{p[1]:g}" for f, r, p in rows]
+        opts = {n: options(f, "tsit5", r, p) for n, (f, r, p) in zip(names, rows, strict=True)}
+        for n in names:
+            jax.block_until_ready(fly(opts[n]))
+        times = {n: [] for n in names}
         for _ in range(args.alternate):
-            for f in frames:
+            for n in names:
                 start = time.perf_counter()
-                jax.block_until_ready(fly(opts[f]))
-                times[f].append(time.perf_counter() - start)
-        row = {f"{f}_warm_s": sorted(t) for f, t in times.items()}
-        row.update({f"{f}_median_s": float(np.median(t)) for f, t in times.items()})
+                jax.block_until_ready(fly(opts[n]))
+                times[n].append(time.perf_counter() - start)
+        row = {f"{n} warm_s": sorted(t) for n, t in times.items()}
+        row.update({f"{n} median_s": float(np.median(t)) for n, t in times.items()})
+        row.update({f"{n} min_s": float(np.min(t)) for n, t in times.items()})
         with open("/proc/loadavg") as f:
             row["loadavg_after"] = f.read().split()[:3]
         results["alternate"] = row
         print(json.dumps(row), flush=True)
-    rows = [(f, r) for f in args.frames for r in args.rtols]
-    for frame, rtol in () if args.alternate else rows:
-        opts = options(frame, "tsit5", rtol)
+    for frame, rtol, pid in () if args.alternate else rows:
+        opts = options(frame, "tsit5", rtol, pid)
         out, first, warm = bench_grid.timed(lambda opts=opts: fly(opts), repeats=args.repeats)
         steps = np.asarray(out.block_steps[:, 0])
         row = {
             "frame": frame,
             "solver": "tsit5",
             "rtol": rtol,
+            "pcoeff_icoeff": pid,
             "first_call_s": first,
             "warm_median_s": warm,
             "steps_per_trajectory": {

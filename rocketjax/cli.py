@@ -137,11 +137,11 @@ def _interrupted_line(args, signal_name: str) -> str:
 def _validate(args) -> int:
     import jax
 
-    from .flight import SolverOptions, simulate
+    from .flight import simulate
     from .studies.paper import rocket as paper
 
     ts = np.round(np.arange(0.0, 2.0 + 1e-9, 0.01), 10)
-    options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
+    options = _solver_options(args)
     fly = jax.jit(lambda mission: simulate(mission, ts, options))
     mission = paper.validation_mission()
     start = time.perf_counter()
@@ -257,12 +257,11 @@ def _fly(args) -> int:
     from pathlib import Path
 
     from . import flight_summary
-    from .flight import SolverOptions
 
     mission, _, described = _load(args)
     _check_indices(args, mission)
     mission = _with_overrides(args, mission)
-    options = SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol)
+    options = _solver_options(args)
     start = time.perf_counter()
     flight = flight_summary.fly(mission, options)
     elapsed = time.perf_counter() - start
@@ -327,11 +326,10 @@ def _degrees_list(text):
 
 
 def _batch_options(args):
-    from .flight import SolverOptions
     from .montecarlo.batch import BatchOptions
 
     return BatchOptions(
-        solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
+        solver=_solver_options(args, max_steps=50_000),
         max_blocks_per_call=getattr(args, "chunk_blocks", None) or 64,
         progress=True,  # bars go to stderr, never into --json on stdout
     )
@@ -635,7 +633,6 @@ def _sweep(args) -> int:
 
 
 def _optimize(args) -> int:
-    from .flight import SolverOptions
     from .montecarlo.batch import BatchOptions
     from .optimize import optimize_cant
 
@@ -654,7 +651,7 @@ def _optimize(args) -> int:
     limits = [v if v is not None else 26.0 for v in _indexed(args, "max_spin", n_stages)]
     log = (lambda *a, **k: print(*a, file=sys.stderr, **k)) if args.json else print
     options = BatchOptions(
-        solver=SolverOptions(solver=args.solver, rtol=args.rtol, atol=args.rtol, max_steps=50_000),
+        solver=_solver_options(args, max_steps=50_000),
         block_size=min(args.draws, 100),
         progress=False,
     )
@@ -709,6 +706,31 @@ SOLVERS = [*EXPLICIT_SOLVERS, "kvaerno5"]
 CANT_RANGE = "|cant| <= 10"
 
 
+def _controller_coefficients(text):
+    try:
+        pcoeff, icoeff = (float(v) for v in text.split(","))
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"--controller {text!r}: expected two numbers 'PCOEFF,ICOEFF', e.g. 0.4,0.3"
+        ) from None
+    return pcoeff, icoeff
+
+
+def _solver_options(args, **extra):
+    """The ``SolverOptions`` of the solver arguments (``_add_solver_arguments``)."""
+    from .flight import SolverOptions
+
+    pcoeff, icoeff = args.controller
+    return SolverOptions(
+        solver=args.solver,
+        rtol=args.rtol,
+        atol=args.rtol,
+        pcoeff=pcoeff,
+        icoeff=icoeff,
+        **extra,
+    )
+
+
 def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
     parser.add_argument(
         "--solver",
@@ -722,6 +744,15 @@ def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
         type=float,
         default=rtol,
         help=f"relative = absolute tolerance of the adaptive step, in (0, 1) (default {rtol:g})",
+    )
+    parser.add_argument(
+        "--controller",
+        type=_controller_coefficients,
+        default=(0.0, 1.0),
+        metavar="P,I",
+        help="step-size controller coefficients pcoeff,icoeff, each in [0, 1] (default 0,1: the "
+        "integral controller; 0.4,0.3 is a PI controller, which with --rtol 3e-4 runs the paper "
+        "grid ~14%% faster within 4 m: benchmarks/RESULTS.md)",
     )
 
 

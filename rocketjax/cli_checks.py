@@ -82,6 +82,11 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
     rtol = attribute("rtol")
     if rtol is not None and not (math.isfinite(rtol) and 0 < rtol < 1):
         parser.error(f"--rtol {rtol:g}: allowed range (0, 1)")
+    controller = attribute("controller")
+    if controller is not None and not all(0 <= c <= 1 for c in controller):
+        parser.error(
+            f"--controller {controller[0]:g},{controller[1]:g}: allowed range [0, 1] for each"
+        )
     draws = attribute("draws")
     if draws is not None:
         if args.command == "optimize" and (draws % 2 or draws < 4):

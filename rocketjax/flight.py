@@ -35,7 +35,11 @@ class SolverOptions(eqx.Module):
     ``dynamics.non_rolling_field``; the same equations as the body form, without the spin
     setting the step size where the loads do not depend on the roll) or "body" (body-frame
     rates and attitude, ``dynamics.vector_field``). On the paper grid the two agree to 0.12 mm
-    at Dopri8 1e-10 (``benchmarks/bench_frame.py``)."""
+    at Dopri8 1e-10 (``benchmarks/bench_frame.py``). ``pcoeff``/``icoeff``: the step-size
+    controller's proportional and integral coefficients (``diffrax.PIDController``; the default
+    0, 1 is the classic integral controller; a PI controller such as 0.4, 0.3 damps the step-size
+    oscillation where the steps are held by the explicit method's stability, as in this
+    problem's weakly damped pitching, ``benchmarks/RESULTS.md``)."""
 
     solver: str = eqx.field(static=True, default="tsit5")
     rtol: float = eqx.field(static=True, default=1e-8)
@@ -45,6 +49,8 @@ class SolverOptions(eqx.Module):
     checkpoints: int | None = eqx.field(static=True, default=None)
     forward_mode: bool = eqx.field(static=True, default=False)
     frame: str = eqx.field(static=True, default="non_rolling")
+    pcoeff: float = eqx.field(static=True, default=0.0)
+    icoeff: float = eqx.field(static=True, default=1.0)
 
     def __check_init__(self):
         if self.solver not in SOLVERS:
@@ -57,6 +63,10 @@ class SolverOptions(eqx.Module):
                 raise ValueError(f"SolverOptions.{name} = {value}; allowed range (0, 1)")
         if self.max_steps < 1:
             raise ValueError(f"SolverOptions.max_steps = {self.max_steps}; must be >= 1")
+        for name in ("pcoeff", "icoeff"):
+            value = getattr(self, name)
+            if not 0 <= value <= 1:
+                raise ValueError(f"SolverOptions.{name} = {value}; allowed range [0, 1]")
         if self.fixed_step is not None and not self.fixed_step > 0:
             raise ValueError(f"SolverOptions.fixed_step = {self.fixed_step} s; must be > 0")
 
@@ -79,10 +89,16 @@ class SolverOptions(eqx.Module):
             return diffrax.ForwardMode()
         return diffrax.RecursiveCheckpointAdjoint(checkpoints=self.checkpoints)
 
-    def make_controller(self):
+    def make_controller(self, norm=None):
+        """The step-size controller: constant steps (``fixed_step``), else PID control with
+        ``rtol``/``atol``, ``pcoeff``/``icoeff`` and the error ``norm`` (default diffrax's RMS
+        norm)."""
         if self.fixed_step is not None:
             return diffrax.ConstantStepSize()
-        return diffrax.PIDController(rtol=self.rtol, atol=self.atol)
+        extra = {} if norm is None else {"norm": norm}
+        return diffrax.PIDController(
+            rtol=self.rtol, atol=self.atol, pcoeff=self.pcoeff, icoeff=self.icoeff, **extra
+        )
 
 
 class Flight(eqx.Module):

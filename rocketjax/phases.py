@@ -276,12 +276,7 @@ def integrate_block(
     frame = solver_options.frame
     rolling = frame == "non_rolling"
     fixed = solver_options.fixed_step
-    if fixed is None:
-        controller = diffrax.PIDController(
-            rtol=solver_options.rtol, atol=solver_options.atol, norm=_max_member_rms
-        )
-    else:
-        controller = diffrax.ConstantStepSize()
+    controller = solver_options.make_controller(norm=_max_member_rms)
 
     def members(fn):
         return jax.vmap(fn)(varying) if varying is not None else fn(None)[None]

@@ -84,6 +84,9 @@ def test_dispersion_json_has_the_documented_keys():
         "atol": 3e-5,
         "max_steps": 50_000,
         "fixed_step_s": None,
+        "frame": "non_rolling",
+        "pcoeff": 0.0,
+        "icoeff": 1.0,
     }
     assert provenance["rocket_sha256"] == data["inputs"]["rocket"]["sha256"]
     assert [t["file"] for t in provenance["aero_tables"]] == [
@@ -102,6 +105,8 @@ def test_dispersion_json_has_the_documented_keys():
         (["fly", "--phi1", "30"], r"--phi1 30: allowed range \[-10, 10\] deg"),
         (["fly", "--theta2", "inf"], r"--theta2 inf: must be a finite angle"),
         (["fly", "--rtol", "0"], r"--rtol 0: allowed range \(0, 1\)"),
+        (["fly", "--controller", "0.4"], r"--controller '0.4': expected two numbers"),
+        (["dispersion", "--controller", "1.5,0.3"], r"--controller 1.5,0.3: allowed range"),
         (["dispersion", "--draws", "2"], r"--draws 2: need at least 3 draws"),
         (["optimize", "--draws", "9"], r"--draws 9: optimize needs an even number"),
         (["optimize", "--draws", "150"], r"--draws 150: gradients run in blocks of 100"),
@@ -277,3 +282,12 @@ def test_dispersion_files_carry_every_draw_and_parse_back(tmp_path):
     assert f"{body} impact 95%" in marks and "release 95%" in marks
     for name in ("impacts.geojson", "impacts.png", "dispersion.png"):
         assert (out / name).stat().st_size > 0
+
+
+@pytest.mark.parametrize("command", ["fly", "dispersion", "sweep", "optimize", "validate"])
+def test_controller_option_reaches_the_solver_options(command):
+    args = cli.build_parser().parse_args([command, "--rtol", "3e-4", "--controller", "0.4,0.3"])
+    options = cli._solver_options(args)
+    assert (options.rtol, options.atol, options.pcoeff, options.icoeff) == (3e-4, 3e-4, 0.4, 0.3)
+    default = cli._solver_options(cli.build_parser().parse_args([command]))
+    assert (default.pcoeff, default.icoeff) == (0.0, 1.0)

@@ -2,6 +2,7 @@
 
 import math
 
+import diffrax
 import jax.numpy as jnp
 import numpy as np
 import pytest
@@ -64,6 +65,8 @@ def _fin(**overrides):
         (lambda: rj.Timeline([-1.0], [0.0], 100.0), r"Timeline\.ignition_delays = \[-1\.0\] s"),
         (lambda: rj.SolverOptions(solver="euler"), r"SolverOptions\.solver = 'euler'"),
         (lambda: rj.SolverOptions(rtol=0.0), r"SolverOptions\.rtol = 0\.0"),
+        (lambda: rj.SolverOptions(pcoeff=1.5), r"SolverOptions\.pcoeff = 1\.5; allowed"),
+        (lambda: rj.SolverOptions(icoeff=-0.1), r"SolverOptions\.icoeff = -0\.1; allowed"),
     ],
 )
 def test_bad_component_input_raises(make, pattern):
@@ -189,3 +192,14 @@ def test_run_batch_checks_its_arrays_before_compiling():
         ValueError, match=r"stages\[0\]\.motor\.thrust_misalignment\.draws = .* \[-0\.174"
     ):
         run_batch(mission, too_large, cant_grid(mission, [[0.0, 0.0]]))
+
+
+def test_solver_options_build_the_step_size_controller_they_name():
+    norm = lambda error: 0.0  # noqa: E731
+    options = rj.SolverOptions(rtol=1e-6, atol=1e-7, pcoeff=0.4, icoeff=0.3)
+    controller = options.make_controller(norm=norm)
+    assert isinstance(controller, diffrax.PIDController)
+    assert (controller.rtol, controller.atol) == (1e-6, 1e-7)
+    assert (controller.pcoeff, controller.icoeff, controller.norm) == (0.4, 0.3, norm)
+    fixed = rj.SolverOptions(fixed_step=0.01).make_controller(norm=norm)
+    assert isinstance(fixed, diffrax.ConstantStepSize)

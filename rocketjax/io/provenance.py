@@ -7,7 +7,8 @@ keys:
 - ``rocketjax_version``; ``git_commit`` (the checkout's ``HEAD``, with ``+dirty`` when the tree
   has uncommitted changes; ``None`` for an installed package outside a git checkout);
 - ``python``, ``jax``, ``jaxlib``, ``diffrax``, ``equinox``, ``numpy``: versions;
-- ``solver``: name, ``rtol``, ``atol``, ``max_steps`` (per phase), ``fixed_step_s``;
+- ``solver``: name, ``rtol``, ``atol``, ``max_steps`` (per phase), ``fixed_step_s``, ``frame``
+  (the state formulation), ``pcoeff``/``icoeff`` (the step-size controller's coefficients);
 - ``block_size`` (draws integrated together with one step size), ``devices`` (``count`` and
   ``kind``, e.g. ``cpu``);
 - ``seed``, ``draws``;
@@ -140,6 +141,9 @@ def solver_entry(solver) -> dict | None:
         "atol": solver.atol,
         "max_steps": solver.max_steps,
         "fixed_step_s": solver.fixed_step,
+        "frame": solver.frame,
+        "pcoeff": solver.pcoeff,
+        "icoeff": solver.icoeff,
     }
 
 
