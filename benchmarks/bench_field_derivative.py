@@ -11,7 +11,8 @@ between checkpoints). So, against the forward call, a gradient costs at least
     reverse mode:  1 + VJP / field          (every step checkpointed, nothing recomputed)
 
 The field is evaluated ``--evals`` times inside one compiled ``fori_loop`` (so dispatch does not
-count), in a burn phase and in a coast phase.
+count), in a burn phase and in a coast phase, at the launch state: this measures cost only (the
+compiled field has no data-dependent branch, so its cost does not depend on the state).
 
     python benchmarks/bench_field_derivative.py
 """

@@ -72,7 +72,8 @@ def main():
         type=int,
         default=0,
         help="instead of the timed rows: compile every row (frames x rtols x pids), then "
-        "alternate this many warm calls of each (fairer when the load changes)",
+        "alternate this many warm calls of each (fairer when the load changes); keys name the "
+        "row ('body rtol 3e-05 pid 0,1 median_s')",
     )
     parser.add_argument("--frames", nargs="*", default=["body", "non_rolling"])
     parser.add_argument("--rtols", nargs="*", type=float, default=[3e-5], help="Tsit5 rtol = atol")
@@ -146,6 +147,8 @@ def main():
                 **{f"{f}_release": np.asarray(r.release_position) for f, r in reference.items()},
             )
     pids = [tuple(float(v) for v in pid.split(",")) for pid in args.pids]
+    if any(len(pid) != 2 for pid in pids):
+        parser.error(f"--pids {args.pids}: each entry is 'pcoeff,icoeff', e.g. 0.4,0.3")
     rows = [(f, r, pid) for f in args.frames for r in args.rtols for pid in pids]
     if args.alternate:
         # every row compiled first, then their warm calls interleaved

@@ -750,9 +750,9 @@ def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
         type=_controller_coefficients,
         default=(0.0, 1.0),
         metavar="P,I",
-        help="step-size controller coefficients pcoeff,icoeff, each in [0, 1] (default 0,1: the "
-        "integral controller; 0.4,0.3 is a PI controller, which with --rtol 3e-4 runs the paper "
-        "grid ~14%% faster within 4 m: benchmarks/RESULTS.md)",
+        help="step-size controller coefficients pcoeff in [0, 1], icoeff in (0, 1] (default 0,1: "
+        "the integral controller; 0.4,0.3 is a PI controller, which with --rtol 3e-4 takes 16%% "
+        "fewer steps on the paper grid, within 3.6 m: benchmarks/RESULTS.md)",
     )
 
 

@@ -83,9 +83,10 @@ def check_arguments(parser: argparse.ArgumentParser, args) -> None:
     if rtol is not None and not (math.isfinite(rtol) and 0 < rtol < 1):
         parser.error(f"--rtol {rtol:g}: allowed range (0, 1)")
     controller = attribute("controller")
-    if controller is not None and not all(0 <= c <= 1 for c in controller):
+    if controller is not None and not (0 <= controller[0] <= 1 and 0 < controller[1] <= 1):
         parser.error(
-            f"--controller {controller[0]:g},{controller[1]:g}: allowed range [0, 1] for each"
+            f"--controller {controller[0]:g},{controller[1]:g}: allowed: pcoeff in [0, 1], "
+            "icoeff in (0, 1]"
         )
     draws = attribute("draws")
     if draws is not None:

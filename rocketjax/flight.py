@@ -34,7 +34,7 @@ class SolverOptions(eqx.Module):
     follows the axis but not the roll, with the roll angle as a state,
     ``dynamics.non_rolling_field``; the same equations as the body form, without the spin
     setting the step size where the loads do not depend on the roll) or "body" (body-frame
-    rates and attitude, ``dynamics.vector_field``). On the paper grid the two agree to 0.12 mm
+    rates and attitude, ``dynamics.vector_field``). On the paper grid the two agree to 0.28 mm
     at Dopri8 1e-10 (``benchmarks/bench_frame.py``). ``pcoeff``/``icoeff``: the step-size
     controller's proportional and integral coefficients (``diffrax.PIDController``; the default
     0, 1 is the classic integral controller; a PI controller such as 0.4, 0.3 damps the step-size
@@ -63,10 +63,11 @@ class SolverOptions(eqx.Module):
                 raise ValueError(f"SolverOptions.{name} = {value}; allowed range (0, 1)")
         if self.max_steps < 1:
             raise ValueError(f"SolverOptions.max_steps = {self.max_steps}; must be >= 1")
-        for name in ("pcoeff", "icoeff"):
-            value = getattr(self, name)
-            if not 0 <= value <= 1:
-                raise ValueError(f"SolverOptions.{name} = {value}; allowed range [0, 1]")
+        # without an integral term the error is not driven to the tolerance
+        if not 0 <= self.pcoeff <= 1:
+            raise ValueError(f"SolverOptions.pcoeff = {self.pcoeff}; allowed range [0, 1]")
+        if not 0 < self.icoeff <= 1:
+            raise ValueError(f"SolverOptions.icoeff = {self.icoeff}; allowed range (0, 1]")
         if self.fixed_step is not None and not self.fixed_step > 0:
             raise ValueError(f"SolverOptions.fixed_step = {self.fixed_step} s; must be > 0")
 

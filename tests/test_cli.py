@@ -49,7 +49,9 @@ def _json_command(*args):
 
 
 def test_fly_json_has_the_documented_keys():
-    data = _json_command("fly", "--cant1", "0.5", "--cant2", "0.1", "--json")
+    data = _json_command(
+        "fly", "--cant1", "0.5", "--cant2", "0.1", "--controller", "0.4,0.3", "--json"
+    )
     assert set(data["release"]) == {"t_s", "x_m", "y_m", "altitude_m"}
     assert set(data["max_spin_rad_s"]) == {"burn1", "burn2"}
     names = [e["name"] for e in data["events"]]
@@ -59,6 +61,11 @@ def test_fly_json_has_the_documented_keys():
     assert data["solver"]["status"] == "success"
     assert 20.0 < data["max_spin_rad_s"]["burn1"] < 30.0  # Table 2: 25.86 rad/s
     assert tuple(data["provenance"]) == KEYS and data["provenance"]["solver"]["rtol"] == 1e-8
+    # the flight's own options, as flown
+    assert (data["provenance"]["solver"]["pcoeff"], data["provenance"]["solver"]["icoeff"]) == (
+        0.4,
+        0.3,
+    )
 
 
 def test_dispersion_json_has_the_documented_keys():
@@ -106,7 +113,8 @@ def test_dispersion_json_has_the_documented_keys():
         (["fly", "--theta2", "inf"], r"--theta2 inf: must be a finite angle"),
         (["fly", "--rtol", "0"], r"--rtol 0: allowed range \(0, 1\)"),
         (["fly", "--controller", "0.4"], r"--controller '0.4': expected two numbers"),
-        (["dispersion", "--controller", "1.5,0.3"], r"--controller 1.5,0.3: allowed range"),
+        (["dispersion", "--controller", "1.5,0.3"], r"--controller 1.5,0.3: allowed: pcoeff"),
+        (["sweep", "--controller", "0.4,0"], r"--controller 0.4,0: allowed: pcoeff"),
         (["dispersion", "--draws", "2"], r"--draws 2: need at least 3 draws"),
         (["optimize", "--draws", "9"], r"--draws 9: optimize needs an even number"),
         (["optimize", "--draws", "150"], r"--draws 150: gradients run in blocks of 100"),

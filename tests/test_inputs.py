@@ -67,6 +67,7 @@ def _fin(**overrides):
         (lambda: rj.SolverOptions(rtol=0.0), r"SolverOptions\.rtol = 0\.0"),
         (lambda: rj.SolverOptions(pcoeff=1.5), r"SolverOptions\.pcoeff = 1\.5; allowed"),
         (lambda: rj.SolverOptions(icoeff=-0.1), r"SolverOptions\.icoeff = -0\.1; allowed"),
+        (lambda: rj.SolverOptions(icoeff=0.0), r"SolverOptions\.icoeff = 0\.0; allowed range \(0"),
     ],
 )
 def test_bad_component_input_raises(make, pattern):
