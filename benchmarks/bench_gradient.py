@@ -5,6 +5,7 @@ the forward batched call: time and peak memory, each measured in a fresh process
     python benchmarks/bench_gradient.py --pinned     # and again pinned to one core (taskset -c 0)
     python benchmarks/bench_gradient.py --variants   # and the variants below
     python benchmarks/bench_gradient.py --frame body # the body-frame state formulation
+    python benchmarks/bench_gradient.py --interleaved  # all modes in one process, in turn
 
 Each of forward / gradient runs with the default spin sampling (141 dense samples per burn, as
 the sweep tables need) and with ``spin_samples=0`` (the release output only, no max-spin
@@ -105,6 +106,71 @@ def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
     }
 
 
+def interleaved(calls=7, draws=100):
+    """Forward and derivative calls compiled in one process and then called in turn (one
+    process's speed for all, which drifts between processes on a shared machine): the area
+    with each adjoint's forward pass, ``jax.jacfwd`` (forward mode) and ``jax.grad``."""
+    import statistics
+
+    import equinox as eqx
+    import jax
+    import jax.numpy as jnp
+
+    import rocketjax as rj
+    from rocketjax.montecarlo import batch, gradients
+    from rocketjax.montecarlo.uncertainty import default_misalignment
+    from rocketjax.studies.paper import rocket as paper
+
+    mission = paper.paper_mission()
+    uncertainty = default_misalignment(2)
+    sample = uncertainty.sample(jax.random.key(0), draws, mission)
+
+    def area_fn(forward_mode):
+        options = batch.BatchOptions(
+            solver=rj.SolverOptions(
+                rtol=3e-5, atol=3e-5, max_steps=50_000, forward_mode=forward_mode
+            ),
+            block_size=draws,
+            burn_samples=2,
+            progress=False,
+        )
+
+        def area(cant_deg):
+            rocket = mission.rocket.with_cant(jnp.radians(cant_deg))
+            canted = eqx.tree_at(lambda m: m.rocket, mission, rocket)
+            stats = gradients.dispersion_statistics(
+                canted, uncertainty, sample, options, (rj.Release(),)
+            )
+            return stats["area"]
+
+        return area
+
+    fns = {
+        "forward, checkpointed adjoint's forward pass": jax.jit(area_fn(False)),
+        "forward, ForwardMode": jax.jit(area_fn(True)),
+        "jax.jacfwd over the two cants": jax.jit(jax.jacfwd(area_fn(True))),
+        "jax.grad (RecursiveCheckpointAdjoint)": jax.jit(jax.grad(area_fn(False))),
+    }
+    cant = jnp.array([0.5, 0.1])
+    first = {}
+    for name, fn in fns.items():
+        start = time.perf_counter()
+        jax.block_until_ready(fn(cant))
+        first[name] = time.perf_counter() - start
+    times = {name: [] for name in fns}
+    for _ in range(calls):
+        for name, fn in fns.items():
+            start = time.perf_counter()
+            jax.block_until_ready(fn(cant))
+            times[name].append(time.perf_counter() - start)
+    median = {name: statistics.median(t) for name, t in times.items()}
+    base = min(median[n] for n in list(fns)[:2])
+    for name in fns:
+        row = {"interleaved": name, "warm_median_s": median[name], "fastest_s": min(times[name])}
+        row.update(first_call_s=first[name], ratio_to_faster_forward=median[name] / base)
+        print(json.dumps(row), flush=True)
+
+
 def child(prefix, mode, spin, draws=100, checkpoints=None):
     command = [*prefix, sys.executable, __file__, mode, str(spin), str(draws), str(checkpoints)]
     out = subprocess.run(command, capture_output=True, text=True, check=True)
@@ -149,6 +215,9 @@ def main():
         mode, spin, draws, checkpoints = sys.argv[1:5]
         checkpoints = None if checkpoints == "None" else int(checkpoints)
         print(json.dumps(run(mode, int(spin), int(draws), checkpoints)))
+        return
+    if "--interleaved" in sys.argv:
+        interleaved()
         return
     if "--frame" in sys.argv:  # the children read it from the environment
         os.environ["ROCKETJAX_BENCH_FRAME"] = sys.argv[sys.argv.index("--frame") + 1]
