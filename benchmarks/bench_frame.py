@@ -34,6 +34,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 import bench_grid  # noqa: E402
 
 import rocketjax as rj  # noqa: E402
+from rocketjax.io.store import fingerprint  # noqa: E402
 from rocketjax.montecarlo import batch  # noqa: E402
 from rocketjax.studies.paper import rocket as paper  # noqa: E402
 
@@ -100,8 +101,15 @@ def main():
         return bench_grid.run(mission, cants, phi, theta, opts)
 
     reference = {}
+    # what the reference is of: a cache made with other tables or another grid is not used
+    key = fingerprint(mission, cants, phi, theta)
     if args.reference_cache and os.path.exists(args.reference_cache):
         with np.load(args.reference_cache) as saved:
+            if str(saved.get("fingerprint", "")) != key:
+                parser.error(
+                    f"--reference-cache {args.reference_cache}: made for another mission or grid "
+                    "(its fingerprint differs); remove it or name another file"
+                )
             reference = {f: SavedReference(saved[f"{f}_release"]) for f in ("body", "non_rolling")}
         args.no_reference = True
     if not args.no_reference:
@@ -144,6 +152,7 @@ def main():
             os.makedirs(os.path.dirname(args.reference_cache) or ".", exist_ok=True)
             np.savez(
                 args.reference_cache,
+                fingerprint=key,
                 **{f"{f}_release": np.asarray(r.release_position) for f, r in reference.items()},
             )
     pids = [tuple(float(v) for v in pid.split(",")) for pid in args.pids]

@@ -40,7 +40,9 @@ VARIANTS = (
 )
 
 
-def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
+def area_function(draws=100, spin_samples=0, rtol=3e-5, checkpoints=None, forward_mode=False):
+    """``(area(cant_deg), options)``: the 95 % ellipse area (m²) of ``draws`` misalignment draws
+    of the paper rocket as a function of the two cants (deg), and its batch options."""
     import equinox as eqx
     import jax
     import jax.numpy as jnp
@@ -60,7 +62,7 @@ def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
             atol=rtol,
             max_steps=50_000,
             checkpoints=checkpoints,
-            forward_mode=mode == "jacfwd",
+            forward_mode=forward_mode,
             frame=os.environ.get("ROCKETJAX_BENCH_FRAME", "non_rolling"),
         ),
         block_size=draws,
@@ -69,13 +71,20 @@ def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
     )
 
     def area(cant_deg):
-        canted = eqx.tree_at(
-            lambda m: m.rocket, mission, mission.rocket.with_cant(jnp.radians(cant_deg))
-        )
+        rocket = mission.rocket.with_cant(jnp.radians(cant_deg))
+        canted = eqx.tree_at(lambda m: m.rocket, mission, rocket)
         return gradients.dispersion_statistics(canted, uncertainty, sample, options, outputs)[
             "area"
         ]
 
+    return area, options
+
+
+def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
+    import jax
+    import jax.numpy as jnp
+
+    area, options = area_function(draws, spin_samples, rtol, checkpoints, mode == "jacfwd")
     derivative = {"forward": None, "gradient": jax.grad, "jacfwd": jax.jacfwd}[mode]
     fn = jax.jit(area if derivative is None else derivative(area))
     cant = jnp.array([0.5, 0.1])
@@ -112,38 +121,11 @@ def interleaved(calls=7, draws=100):
     with each adjoint's forward pass, ``jax.jacfwd`` (forward mode) and ``jax.grad``."""
     import statistics
 
-    import equinox as eqx
     import jax
     import jax.numpy as jnp
 
-    import rocketjax as rj
-    from rocketjax.montecarlo import batch, gradients
-    from rocketjax.montecarlo.uncertainty import default_misalignment
-    from rocketjax.studies.paper import rocket as paper
-
-    mission = paper.paper_mission()
-    uncertainty = default_misalignment(2)
-    sample = uncertainty.sample(jax.random.key(0), draws, mission)
-
     def area_fn(forward_mode):
-        options = batch.BatchOptions(
-            solver=rj.SolverOptions(
-                rtol=3e-5, atol=3e-5, max_steps=50_000, forward_mode=forward_mode
-            ),
-            block_size=draws,
-            burn_samples=2,
-            progress=False,
-        )
-
-        def area(cant_deg):
-            rocket = mission.rocket.with_cant(jnp.radians(cant_deg))
-            canted = eqx.tree_at(lambda m: m.rocket, mission, rocket)
-            stats = gradients.dispersion_statistics(
-                canted, uncertainty, sample, options, (rj.Release(),)
-            )
-            return stats["area"]
-
-        return area
+        return area_function(draws, forward_mode=forward_mode)[0]
 
     fns = {
         "forward, checkpointed adjoint's forward pass": jax.jit(area_fn(False)),

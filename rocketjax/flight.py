@@ -63,9 +63,9 @@ class SolverOptions(eqx.Module):
                 raise ValueError(f"SolverOptions.{name} = {value}; allowed range (0, 1)")
         if self.max_steps < 1:
             raise ValueError(f"SolverOptions.max_steps = {self.max_steps}; must be >= 1")
-        # without an integral term the error is not driven to the tolerance
         if not 0 <= self.pcoeff <= 1:
             raise ValueError(f"SolverOptions.pcoeff = {self.pcoeff}; allowed range [0, 1]")
+        # without an integral term the error is not driven to the tolerance
         if not 0 < self.icoeff <= 1:
             raise ValueError(f"SolverOptions.icoeff = {self.icoeff}; allowed range (0, 1]")
         if self.fixed_step is not None and not self.fixed_step > 0:
