@@ -12,6 +12,8 @@ errors against the body-frame Dopri8 1e-10 reference: release points and 95 % el
         --reference-cache build/frame_reference.npz   # looser tolerances (reference kept)
     python benchmarks/bench_frame.py --frames non_rolling --rtols 3e-5 3e-4 --pids 0,1 0.4,0.3
                                                       # the step-size controller's coefficients
+    python benchmarks/bench_frame.py --frames non_rolling --rtols 3e-5 1e-4 --pids 0.4,0.3 \
+        --coast-solvers same bosh3   # the motor-off phases' own method (the batch default: bosh3)
 
 Run from the repository root after ``pip install -e ".[test]"``.
 """
@@ -46,7 +48,7 @@ class SavedReference:
         self.release_position = jnp.asarray(release_position)
 
 
-def options(frame, solver, rtol, pid=(0.0, 1.0)):
+def options(frame, solver, rtol, pid=(0.0, 1.0), coast=None):
     return batch.BatchOptions(
         solver=rj.SolverOptions(
             solver=solver,
@@ -56,6 +58,7 @@ def options(frame, solver, rtol, pid=(0.0, 1.0)):
             frame=frame,
             pcoeff=pid[0],
             icoeff=pid[1],
+            coast_solver=coast,
         ),
         progress=False,
     )
@@ -83,6 +86,13 @@ def main():
         nargs="*",
         default=["0,1"],
         help="step-size controller coefficients 'pcoeff,icoeff' (each with every rtol)",
+    )
+    parser.add_argument(
+        "--coast-solvers",
+        nargs="*",
+        default=["same"],
+        help="the method of the motor-off phases ('same': Tsit5 like the burns, or 'bosh3', "
+        "'dopri5', ...), each with every rtol and pid",
     )
     parser.add_argument(
         "--reference-cache",
@@ -158,11 +168,17 @@ def main():
     pids = [tuple(float(v) for v in pid.split(",")) for pid in args.pids]
     if any(len(pid) != 2 for pid in pids):
         parser.error(f"--pids {args.pids}: each entry is 'pcoeff,icoeff', e.g. 0.4,0.3")
-    rows = [(f, r, pid) for f in args.frames for r in args.rtols for pid in pids]
+    coasts = [None if c == "same" else c for c in args.coast_solvers]
+    rows = [
+        (f, r, pid, c) for f in args.frames for r in args.rtols for pid in pids for c in coasts
+    ]
     if args.alternate:
         # every row compiled first, then their warm calls interleaved
-        names = [f"{f} rtol {r:g} pid {p[0]:g},{p[1]:g}" for f, r, p in rows]
-        opts = {n: options(f, "tsit5", r, p) for n, (f, r, p) in zip(names, rows, strict=True)}
+        names = [
+            f"{f} rtol {r:g} pid {p[0]:g},{p[1]:g}" + ("" if c is None else f" coast {c}")
+            for f, r, p, c in rows
+        ]
+        opts = {n: options(f, "tsit5", *row) for n, (f, *row) in zip(names, rows, strict=True)}
         for n in names:
             jax.block_until_ready(fly(opts[n]))
         times = {n: [] for n in names}
@@ -178,8 +194,8 @@ def main():
             row["loadavg_after"] = f.read().split()[:3]
         results["alternate"] = row
         print(json.dumps(row), flush=True)
-    for frame, rtol, pid in () if args.alternate else rows:
-        opts = options(frame, "tsit5", rtol, pid)
+    for frame, rtol, pid, coast in () if args.alternate else rows:
+        opts = options(frame, "tsit5", rtol, pid, coast)
         out, first, warm = bench_grid.timed(lambda opts=opts: fly(opts), repeats=args.repeats)
         steps = np.asarray(out.block_steps[:, 0])
         row = {
@@ -187,6 +203,7 @@ def main():
             "solver": "tsit5",
             "rtol": rtol,
             "pcoeff_icoeff": pid,
+            "coast_solver": coast or "tsit5",
             "first_call_s": first,
             "warm_median_s": warm,
             "steps_per_trajectory": {

@@ -73,6 +73,12 @@ def options(solver="tsit5", rtol=1e-5, block=100, max_blocks=64):
     )
 
 
+def default_options(block=100, max_blocks=64):
+    """The batch's default solver settings (``BatchOptions().solver``), with this benchmark's
+    blocks."""
+    return batch.BatchOptions(block_size=block, max_blocks_per_call=max_blocks, progress=False)
+
+
 def run(mission, cants, phi, theta, opts):
     """The batched solve of cant cells x misalignment draws."""
     return batch.run_batch(
@@ -167,7 +173,8 @@ def main():
         print(json.dumps(row), flush=True)
     results["grid"] = rows
 
-    # Fresh processes to the first result (imports, table loading, tracing, compile, the run):
+    # Fresh processes to the first result (imports, table loading, tracing, compile, the run
+    # at the batch's default settings):
     # without the persistent compilation cache, then twice with an empty cache folder of their
     # own (the first fills it, the second loads the compiled solver from it).
     cores = os.cpu_count() or 1
@@ -178,7 +185,7 @@ def main():
         "from rocketjax import compilation_cache; compilation_cache.enable(); "
         "from rocketjax.studies.paper import rocket as paper; m = paper.paper_mission(); "
         f"c, p, th = b.problem(cells={cells!r}); "
-        "o = jax.block_until_ready(b.run(m, c, p, th, b.options('tsit5', 3e-5))); "
+        "o = jax.block_until_ready(b.run(m, c, p, th, b.default_options())); "
         "print(time.perf_counter() - t)"
     )
 

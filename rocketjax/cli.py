@@ -701,7 +701,7 @@ def _reproduce(args) -> int:
 PAPER_GRID = [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]
 
 
-EXPLICIT_SOLVERS = ["tsit5", "dopri5", "dopri8"]
+EXPLICIT_SOLVERS = ["tsit5", "dopri5", "dopri8", "bosh3"]
 SOLVERS = [*EXPLICIT_SOLVERS, "kvaerno5"]
 CANT_RANGE = "|cant| <= 10"
 
@@ -727,17 +727,38 @@ def _solver_options(args, **extra):
         atol=args.rtol,
         pcoeff=pcoeff,
         icoeff=icoeff,
+        coast_solver=None if args.coast_solver == "same" else args.coast_solver,
         **extra,
     )
 
 
-def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
+#: The batched commands' integration defaults, those of ``montecarlo.batch.BatchOptions``
+#: (``tests/test_cli.py`` holds them equal).
+BATCH_RTOL = 1e-4
+BATCH_COAST_SOLVER = "bosh3"
+BATCH_CONTROLLER = (0.4, 0.3)
+
+
+def _add_solver_arguments(parser, rtol, solvers=SOLVERS, batch=False):
+    """``--solver``, ``--coast-solver``, ``--rtol`` and ``--controller``; ``batch``: the
+    defaults of the batched solve (Bosh3 coasts and a PI controller) instead of Tsit5 with the
+    integral controller throughout."""
+    coast = BATCH_COAST_SOLVER if batch else "same"
+    controller = BATCH_CONTROLLER if batch else (0.0, 1.0)
     parser.add_argument(
         "--solver",
         default="tsit5",
         choices=solvers,
         help="integrator (default tsit5"
         + ("; kvaerno5: the stiff ESDIRK, slower)" if "kvaerno5" in solvers else ")"),
+    )
+    parser.add_argument(
+        "--coast-solver",
+        default=coast,
+        choices=["same", *solvers],
+        help=f"integrator of the motor-off phases (default {coast}; same: --solver). bosh3, "
+        "third order, takes cheaper steps where the pitching's stability holds them, at "
+        "tolerances of 1e-5 and looser: benchmarks/RESULTS.md",
     )
     parser.add_argument(
         "--rtol",
@@ -748,11 +769,11 @@ def _add_solver_arguments(parser, rtol, solvers=SOLVERS):
     parser.add_argument(
         "--controller",
         type=_controller_coefficients,
-        default=(0.0, 1.0),
+        default=controller,
         metavar="P,I",
-        help="step-size controller coefficients pcoeff in [0, 1], icoeff in (0, 1] (default 0,1: "
-        "the integral controller; 0.4,0.3 is a PI controller, which with --rtol 3e-4 takes 16%% "
-        "fewer steps on the paper grid, within 3.6 m: benchmarks/RESULTS.md)",
+        help="step-size controller coefficients pcoeff in [0, 1], icoeff in (0, 1] (default "
+        f"{controller[0]:g},{controller[1]:g}; 0,1 is the integral controller, 0.4,0.3 a PI "
+        "controller, which takes fewer steps where stability holds them: benchmarks/RESULTS.md)",
     )
 
 
@@ -1090,7 +1111,7 @@ def build_parser() -> argparse.ArgumentParser:
     _add_rocket_argument(disp)
     _add_cant_arguments(disp)
     _add_batch_arguments(disp)
-    _add_solver_arguments(disp, rtol=3e-5)
+    _add_solver_arguments(disp, rtol=BATCH_RTOL, batch=True)
     _add_dispersion_arguments(disp)
     _add_run_arguments(
         disp,
@@ -1147,7 +1168,7 @@ def build_parser() -> argparse.ArgumentParser:
     sweep = command("sweep", _sweep, help="dispersion over a cant grid in one batched call")
     _add_rocket_argument(sweep)
     _add_batch_arguments(sweep)
-    _add_solver_arguments(sweep, rtol=3e-5)
+    _add_solver_arguments(sweep, rtol=BATCH_RTOL, batch=True)
     _add_dispersion_arguments(sweep)
     _add_indexed_arguments(
         sweep,

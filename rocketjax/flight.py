@@ -21,14 +21,15 @@ from .dynamics import FRAMES, GROUND_TOLERANCE, outputs
 from .mission import Mission
 from .phases import integrate_block
 
-SOLVERS = ("tsit5", "dopri5", "dopri8", "kvaerno5")
+SOLVERS = ("tsit5", "dopri5", "dopri8", "bosh3", "kvaerno5")
 
 
 class SolverOptions(eqx.Module):
     """Integrator choice. ``solver``: "tsit5" (explicit 5(4), the default), "dopri5", "dopri8",
-    or "kvaerno5" (stiff ESDIRK, like the paper's GSTIFF; uses an optimistix Newton root finder,
-    because diffrax 0.7's default VeryChord fails on this problem). Adaptive PID step control with
-    ``rtol``/``atol`` unless ``fixed_step`` (s) is given. ``max_steps`` is per phase;
+    "bosh3" (explicit 3(2), Bogacki-Shampine), or "kvaerno5" (stiff ESDIRK, like the paper's
+    GSTIFF; uses an optimistix Newton root finder, because diffrax 0.7's default VeryChord fails on
+    this problem). Adaptive PID step control with ``rtol``/``atol`` unless ``fixed_step`` (s) is
+    given. ``max_steps`` is per phase;
     ``checkpoints`` sets the reverse-mode checkpoint count per phase (see ``make_adjoint``).
     ``frame`` is the state formulation integrated: "non_rolling" (the default: a frame that
     follows the axis but not the roll, with the roll angle as a state,
@@ -39,7 +40,10 @@ class SolverOptions(eqx.Module):
     controller's proportional and integral coefficients (``diffrax.PIDController``; the default
     0, 1 is the classic integral controller; a PI controller such as 0.4, 0.3 damps the step-size
     oscillation where the steps are held by the explicit method's stability, as in this
-    problem's weakly damped pitching, ``benchmarks/RESULTS.md``)."""
+    problem's weakly damped pitching, ``benchmarks/RESULTS.md``). ``coast_solver``: the
+    method of the phases with the motor off (default ``None``: ``solver``); their steps are held
+    by the explicit method's stability on the pitching, where Bosh3 needs ~36 % fewer field
+    evaluations than Tsit5 per second of flight (``benchmarks/RESULTS.md``)."""
 
     solver: str = eqx.field(static=True, default="tsit5")
     rtol: float = eqx.field(static=True, default=1e-8)
@@ -51,10 +55,15 @@ class SolverOptions(eqx.Module):
     frame: str = eqx.field(static=True, default="non_rolling")
     pcoeff: float = eqx.field(static=True, default=0.0)
     icoeff: float = eqx.field(static=True, default=1.0)
+    coast_solver: str | None = eqx.field(static=True, default=None)
 
     def __check_init__(self):
         if self.solver not in SOLVERS:
             raise ValueError(f"SolverOptions.solver = {self.solver!r}; allowed: {SOLVERS}")
+        if self.coast_solver is not None and self.coast_solver not in SOLVERS:
+            raise ValueError(
+                f"SolverOptions.coast_solver = {self.coast_solver!r}; allowed: None or {SOLVERS}"
+            )
         if self.frame not in FRAMES:
             raise ValueError(f"SolverOptions.frame = {self.frame!r}; allowed: {FRAMES}")
         for name in ("rtol", "atol"):
@@ -71,13 +80,19 @@ class SolverOptions(eqx.Module):
         if self.fixed_step is not None and not self.fixed_step > 0:
             raise ValueError(f"SolverOptions.fixed_step = {self.fixed_step} s; must be > 0")
 
-    def make_solver(self):
-        if self.solver == "tsit5":
+    def make_solver(self, motor_state: str = "burning"):
+        """The diffrax solver of a phase whose motor is in ``motor_state`` (``PhaseSpec``)."""
+        name = self.solver
+        if motor_state != "burning" and self.coast_solver is not None:
+            name = self.coast_solver
+        if name == "tsit5":
             return diffrax.Tsit5()
-        if self.solver == "dopri5":
+        if name == "dopri5":
             return diffrax.Dopri5()
-        if self.solver == "dopri8":
+        if name == "dopri8":
             return diffrax.Dopri8()
+        if name == "bosh3":
+            return diffrax.Bosh3()
         newton = optx.Newton(rtol=1e-2 * self.rtol, atol=1e-2 * self.atol)
         return diffrax.Kvaerno5(root_finder=newton)
 

@@ -272,7 +272,6 @@ def integrate_block(
     # static geometry: the full stack's length, m
     length = sum(float(s.length) for s in first.rocket.body_sections(0))
     event_depth = length + GROUND_EVENT_DEPTH
-    solver = solver_options.make_solver()
     frame = solver_options.frame
     rolling = frame == "non_rolling"
     fixed = solver_options.fixed_step
@@ -312,7 +311,7 @@ def integrate_block(
         with tracing():
             solution = diffrax.diffeqsolve(
                 diffrax.ODETerm(_block_field(index, frame)),
-                solver,
+                solver_options.make_solver(spec.motor_state),
                 0.0,
                 tau1,
                 dt0,

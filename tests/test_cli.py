@@ -87,13 +87,14 @@ def test_dispersion_json_has_the_documented_keys():
     assert provenance["draws"] == 4 and provenance["seed"] == 0 and provenance["block_size"] == 4
     assert provenance["solver"] == {
         "name": "tsit5",
-        "rtol": 3e-5,
-        "atol": 3e-5,
+        "rtol": 1e-4,
+        "atol": 1e-4,
         "max_steps": 50_000,
         "fixed_step_s": None,
         "frame": "non_rolling",
-        "pcoeff": 0.0,
-        "icoeff": 1.0,
+        "pcoeff": 0.4,
+        "icoeff": 0.3,
+        "coast_solver": "bosh3",
     }
     assert provenance["rocket_sha256"] == data["inputs"]["rocket"]["sha256"]
     assert [t["file"] for t in provenance["aero_tables"]] == [
@@ -298,4 +299,24 @@ def test_controller_option_reaches_the_solver_options(command):
     options = cli._solver_options(args)
     assert (options.rtol, options.atol, options.pcoeff, options.icoeff) == (3e-4, 3e-4, 0.4, 0.3)
     default = cli._solver_options(cli.build_parser().parse_args([command]))
-    assert (default.pcoeff, default.icoeff) == (0.0, 1.0)
+    # the batched commands default to the batch's settings, the others to the integral controller
+    batched = command in ("dispersion", "sweep")
+    assert (default.pcoeff, default.icoeff) == ((0.4, 0.3) if batched else (0.0, 1.0))
+    assert default.coast_solver == ("bosh3" if batched else None)
+
+
+def test_batched_commands_default_to_the_batch_solver_settings():
+    from rocketjax.montecarlo.batch import BatchOptions
+
+    expected = BatchOptions().solver
+    for command in ("dispersion", "sweep"):
+        options = cli._solver_options(cli.build_parser().parse_args([command]), max_steps=50_000)
+        assert options == expected, (command, options, expected)
+
+
+@pytest.mark.parametrize("command", ["fly", "dispersion", "sweep", "optimize", "validate"])
+def test_coast_solver_option_reaches_the_solver_options(command):
+    parse = cli.build_parser().parse_args
+    options = cli._solver_options(parse([command, "--coast-solver", "dopri5"]))
+    assert (options.solver, options.coast_solver) == ("tsit5", "dopri5")
+    assert cli._solver_options(parse([command, "--coast-solver", "same"])).coast_solver is None

@@ -111,11 +111,15 @@ def grid_subset():
         )
         return batch.run_batch(mission, draws, cells, options)
 
-    return fly("body"), fly("non_rolling")
+    return (
+        fly("body"),
+        fly("non_rolling"),
+        lambda options: batch.run_batch(mission, draws, cells, options),
+    )
 
 
 def test_release_points_agree_on_the_paper_grid_subset(grid_subset):
-    body, non_rolling = grid_subset
+    body, non_rolling, _ = grid_subset
     assert bool(body.success.all()) and bool(non_rolling.success.all())
     gap = np.linalg.norm(
         np.asarray(non_rolling.release_position) - np.asarray(body.release_position), axis=-1
@@ -130,3 +134,21 @@ def test_release_points_agree_on_the_paper_grid_subset(grid_subset):
     body_steps = np.asarray(body.block_steps[:, 0])
     rolling_steps = np.asarray(non_rolling.block_steps[:, 0])
     assert rolling_steps[2] < 0.7 * body_steps[2], (body_steps, rolling_steps)
+
+
+def test_batch_default_is_within_its_accuracy_on_the_paper_grid_subset(grid_subset):
+    """The batch default (Tsit5 burns, Bosh3 coasts, a PI controller, 1e-4) against the Tsit5
+    1e-8 solve (itself within 7.5 mm, above)."""
+    body, _, fly = grid_subset
+    options = batch.BatchOptions(block_size=4, progress=False)
+    assert options.solver.coast_solver == "bosh3"
+    default = fly(options)
+    assert bool(default.success.all())
+    error = np.linalg.norm(
+        np.asarray(default.release_position) - np.asarray(body.release_position), axis=-1
+    )
+    print("largest release-point error of the batch default (m):", error.max())
+    # Measured 0.69 m here, 1.40 m at worst over the whole grid against Dopri8 1e-10
+    # (benchmarks/RESULTS.md): 2 m is above both and five times inside the issue's 10 m. A coast
+    # method that lost its order (or a wrong tableau) misses by far more.
+    assert error.max() < 2.0, error

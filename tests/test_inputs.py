@@ -68,6 +68,7 @@ def _fin(**overrides):
         (lambda: rj.SolverOptions(pcoeff=1.5), r"SolverOptions\.pcoeff = 1\.5; allowed"),
         (lambda: rj.SolverOptions(icoeff=-0.1), r"SolverOptions\.icoeff = -0\.1; allowed"),
         (lambda: rj.SolverOptions(icoeff=0.0), r"SolverOptions\.icoeff = 0\.0; allowed range \(0"),
+        (lambda: rj.SolverOptions(coast_solver="rk4"), r"SolverOptions\.coast_solver = 'rk4'"),
     ],
 )
 def test_bad_component_input_raises(make, pattern):
@@ -204,3 +205,11 @@ def test_solver_options_build_the_step_size_controller_they_name():
     assert (controller.pcoeff, controller.icoeff, controller.norm) == (0.4, 0.3, norm)
     fixed = rj.SolverOptions(fixed_step=0.01).make_controller(norm=norm)
     assert isinstance(fixed, diffrax.ConstantStepSize)
+
+
+def test_solver_options_give_the_coasts_their_own_method():
+    options = rj.SolverOptions(solver="dopri5", coast_solver="bosh3")
+    assert isinstance(options.make_solver("burning"), diffrax.Dopri5)
+    for motor_state in ("full", "empty"):
+        assert isinstance(options.make_solver(motor_state), diffrax.Bosh3)
+    assert isinstance(rj.SolverOptions().make_solver("empty"), diffrax.Tsit5)

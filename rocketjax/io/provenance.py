@@ -8,7 +8,8 @@ keys:
   has uncommitted changes; ``None`` for an installed package outside a git checkout);
 - ``python``, ``jax``, ``jaxlib``, ``diffrax``, ``equinox``, ``numpy``: versions;
 - ``solver``: name, ``rtol``, ``atol``, ``max_steps`` (per phase), ``fixed_step_s``, ``frame``
-  (the state formulation), ``pcoeff``/``icoeff`` (the step-size controller's coefficients);
+  (the state formulation), ``pcoeff``/``icoeff`` (the step-size controller's coefficients),
+  ``coast_solver`` (the method of the motor-off phases; ``None``: ``name``);
 - ``block_size`` (draws integrated together with one step size), ``devices`` (``count`` and
   ``kind``, e.g. ``cpu``);
 - ``seed``, ``draws``;
@@ -144,6 +145,7 @@ def solver_entry(solver) -> dict | None:
         "frame": solver.frame,
         "pcoeff": solver.pcoeff,
         "icoeff": solver.icoeff,
+        "coast_solver": solver.coast_solver,
     }
 
 

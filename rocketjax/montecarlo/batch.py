@@ -81,10 +81,13 @@ class BatchOptions(eqx.Module):
     (both ends included) for the outputs that take extremes over the flight (max spin, apogee,
     max q, max angle of attack); a phase is sampled only if a requested output needs it."""
 
-    # Tsit5 at rtol = atol = 3e-5: the cheapest setting that keeps every release point of the
-    # paper grid within 10 m and each ellipse area within 0.1 % of a tight reference
-    # (benchmarks/RESULTS.md).
-    solver: SolverOptions = SolverOptions(rtol=3e-5, atol=3e-5, max_steps=50_000)
+    # Tsit5 burns, Bosh3 coasts (their steps are held by stability, where Bosh3 is cheaper per
+    # second of flight), a PI controller, rtol = atol = 1e-4: on the paper grid every release
+    # point within 1.4 m and every ellipse area within 0.004 % of a Dopri8 1e-10 reference (the
+    # issue's bounds: 10 m, 0.1 %), in 31 % less time than Tsit5 3e-5 (benchmarks/RESULTS.md).
+    solver: SolverOptions = SolverOptions(
+        rtol=1e-4, atol=1e-4, max_steps=50_000, pcoeff=0.4, icoeff=0.3, coast_solver="bosh3"
+    )
     block_size: int = eqx.field(static=True, default=100)
     burn_samples: int = eqx.field(static=True, default=141)
     coast_samples: int = eqx.field(static=True, default=401)
@@ -228,7 +231,7 @@ def _solve_blocks(shared, cells, draws, units, size, options, outputs, reasons=F
 def _device_mesh(options: BatchOptions):
     # The implicit solver's root finder (optimistix/lineax) fails to trace under shard_map
     # ("pytree does not match out_structure"), so Kvaerno5 runs on one device.
-    implicit = options.solver.solver == "kvaerno5"
+    implicit = "kvaerno5" in (options.solver.solver, options.solver.coast_solver)
     single = implicit or not options.use_all_devices
     devices = jax.local_devices()[:1] if single else jax.local_devices()
     return Mesh(np.asarray(devices), ("blocks",))
