@@ -6,6 +6,7 @@ the forward batched call: time and peak memory, each measured in a fresh process
     python benchmarks/bench_gradient.py --variants   # and the variants below
     python benchmarks/bench_gradient.py --frame body # the body-frame state formulation
     python benchmarks/bench_gradient.py --interleaved  # all modes in one process, in turn
+    python benchmarks/bench_gradient.py --interleaved --batch-default  # at BatchOptions().solver
 
 Each of forward / gradient runs with the default spin sampling (141 dense samples per burn, as
 the sweep tables need) and with ``spin_samples=0`` (the release output only, no max-spin
@@ -40,9 +41,15 @@ VARIANTS = (
 )
 
 
-def area_function(draws=100, spin_samples=0, rtol=3e-5, checkpoints=None, forward_mode=False):
+def area_function(
+    draws=100, spin_samples=0, rtol=3e-5, checkpoints=None, forward_mode=False, batch_default=False
+):
     """``(area(cant_deg), options)``: the 95 % ellipse area (m²) of ``draws`` misalignment draws
-    of the paper rocket as a function of the two cants (deg), and its batch options."""
+    of the paper rocket as a function of the two cants (deg), and its batch options: Tsit5 at
+    ``rtol`` throughout, or with ``batch_default`` the batch's default solver settings
+    (``BatchOptions().solver``: Bosh3 coasts, a PI controller, its rtol)."""
+    import dataclasses
+
     import equinox as eqx
     import jax
     import jax.numpy as jnp
@@ -56,10 +63,12 @@ def area_function(draws=100, spin_samples=0, rtol=3e-5, checkpoints=None, forwar
     uncertainty = default_misalignment(2)
     sample = uncertainty.sample(jax.random.key(0), draws, mission)
     outputs = (rj.Release(), rj.MaxSpin()) if spin_samples else (rj.Release(),)
+    solver = (
+        batch.BatchOptions().solver if batch_default else rj.SolverOptions(rtol=rtol, atol=rtol)
+    )
     options = batch.BatchOptions(
-        solver=rj.SolverOptions(
-            rtol=rtol,
-            atol=rtol,
+        solver=dataclasses.replace(
+            solver,
             max_steps=50_000,
             checkpoints=checkpoints,
             forward_mode=forward_mode,
@@ -115,17 +124,18 @@ def run(mode, spin_samples, draws=100, checkpoints=None, rtol=3e-5):
     }
 
 
-def interleaved(calls=7, draws=100):
+def interleaved(calls=7, draws=100, batch_default=False):
     """Forward and derivative calls compiled in one process and then called in turn (one
     process's speed for all, which drifts between processes on a shared machine): the area
-    with each adjoint's forward pass, ``jax.jacfwd`` (forward mode) and ``jax.grad``."""
+    with each adjoint's forward pass, ``jax.jacfwd`` (forward mode) and ``jax.grad``; Tsit5 3e-5,
+    or with ``batch_default`` the batch's default solver settings."""
     import statistics
 
     import jax
     import jax.numpy as jnp
 
     def area_fn(forward_mode):
-        return area_function(draws, forward_mode=forward_mode)[0]
+        return area_function(draws, forward_mode=forward_mode, batch_default=batch_default)[0]
 
     fns = {
         "forward, checkpointed adjoint's forward pass": jax.jit(area_fn(False)),
@@ -199,7 +209,7 @@ def main():
         print(json.dumps(run(mode, int(spin), int(draws), checkpoints)))
         return
     if "--interleaved" in sys.argv:
-        interleaved()
+        interleaved(batch_default="--batch-default" in sys.argv)
         return
     if "--frame" in sys.argv:  # the children read it from the environment
         os.environ["ROCKETJAX_BENCH_FRAME"] = sys.argv[sys.argv.index("--frame") + 1]
