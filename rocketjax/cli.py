@@ -734,7 +734,7 @@ def _solver_options(args, **extra):
 
 #: The batched commands' integration defaults, those of ``montecarlo.batch.BatchOptions``
 #: (``tests/test_cli.py`` holds them equal).
-BATCH_RTOL = 1e-4
+BATCH_RTOL = 3e-5
 BATCH_COAST_SOLVER = "bosh3"
 BATCH_CONTROLLER = (0.4, 0.3)
 

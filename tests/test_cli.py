@@ -87,8 +87,8 @@ def test_dispersion_json_has_the_documented_keys():
     assert provenance["draws"] == 4 and provenance["seed"] == 0 and provenance["block_size"] == 4
     assert provenance["solver"] == {
         "name": "tsit5",
-        "rtol": 1e-4,
-        "atol": 1e-4,
+        "rtol": 3e-5,
+        "atol": 3e-5,
         "max_steps": 50_000,
         "fixed_step_s": None,
         "frame": "non_rolling",

@@ -137,7 +137,7 @@ def test_release_points_agree_on_the_paper_grid_subset(grid_subset):
 
 
 def test_batch_default_is_within_its_accuracy_on_the_paper_grid_subset(grid_subset):
-    """The batch default (Tsit5 burns, Bosh3 coasts, a PI controller, 1e-4) against the Tsit5
+    """The batch default (Tsit5 burns, Bosh3 coasts, a PI controller, 3e-5) against the Tsit5
     1e-8 solve (itself within 7.5 mm, above)."""
     body, _, fly = grid_subset
     options = batch.BatchOptions(block_size=4, progress=False)
@@ -148,7 +148,6 @@ def test_batch_default_is_within_its_accuracy_on_the_paper_grid_subset(grid_subs
         np.asarray(default.release_position) - np.asarray(body.release_position), axis=-1
     )
     print("largest release-point error of the batch default (m):", error.max())
-    # Measured 0.69 m here, 1.40 m at worst over the whole grid against Dopri8 1e-10
-    # (benchmarks/RESULTS.md): 2 m is above both and five times inside the issue's 10 m. A coast
-    # method that lost its order (or a wrong tableau) misses by far more.
-    assert error.max() < 2.0, error
+    # Measured 0.18 m here, 0.70 m at worst over the whole grid against Dopri8 1e-10
+    # (benchmarks/RESULTS.md): 1 m is above both and ten times inside the issue's 10 m.
+    assert error.max() < 1.0, error

@@ -82,11 +82,13 @@ class BatchOptions(eqx.Module):
     max q, max angle of attack); a phase is sampled only if a requested output needs it."""
 
     # Tsit5 burns, Bosh3 coasts (their steps are held by stability, where Bosh3 is cheaper per
-    # second of flight), a PI controller, rtol = atol = 1e-4: on the paper grid every release
-    # point within 1.4 m and every ellipse area within 0.004 % of a Dopri8 1e-10 reference (the
-    # issue's bounds: 10 m, 0.1 %), in 31 % less time than Tsit5 3e-5 (benchmarks/RESULTS.md).
+    # second of flight), a PI controller, rtol = atol = 3e-5: on the paper grid every release
+    # point within 0.70 m and every ellipse area within 0.003 % of a Dopri8 1e-10 reference, in
+    # ~18 % less time than Tsit5 throughout. Looser tolerances are faster on the paper grid
+    # (1e-4: 1.40 m) but not on a small rocket (examples/single_stage.toml: 7.8 m of ~610 m at
+    # 1e-4, 1.8 m at this default; benchmarks/RESULTS.md).
     solver: SolverOptions = SolverOptions(
-        rtol=1e-4, atol=1e-4, max_steps=50_000, pcoeff=0.4, icoeff=0.3, coast_solver="bosh3"
+        rtol=3e-5, atol=3e-5, max_steps=50_000, pcoeff=0.4, icoeff=0.3, coast_solver="bosh3"
     )
     block_size: int = eqx.field(static=True, default=100)
     burn_samples: int = eqx.field(static=True, default=141)
