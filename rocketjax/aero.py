@@ -256,11 +256,14 @@ def aero_loads_components(
     half_rho_s = 0.5 * density * area
     dynamic_pressure = 0.5 * density * speed2
 
+    # q^0.8 (M / l)^0.2 as one exp of logs: on CPU XLA's float power costs about twice an exp
+    # and a log (benchmarks/bench_elementwise.py)
+    turbulent = jnp.exp(
+        0.8 * jnp.log(dynamic_pressure + _TINY_PRESSURE)
+        + 0.2 * jnp.log((mach + _TINY_SPEED) / table.friction_length)
+    )
     friction = jnp.maximum(
-        table.friction_factor
-        * (dynamic_pressure + _TINY_PRESSURE) ** 0.8
-        * ((mach + _TINY_SPEED) / table.friction_length) ** 0.2
-        * c["friction_mach_factor"][0],
+        table.friction_factor * turbulent * c["friction_mach_factor"][0],
         dynamic_pressure * c["c_x0_friction_rough"][0],
     )
     c_x_rest = (

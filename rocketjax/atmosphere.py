@@ -100,9 +100,13 @@ def standard_atmosphere(altitude) -> AtmosphereState:
     # Double-where keeps both branches finite (and their gradients NaN-free).
     safe_lapse = jnp.where(isothermal, 1.0, lapse)
     safe_ratio = jnp.where(isothermal, 1.0, t_base / temperature)
-    p_gradient = p_base * safe_ratio ** (_GMR / safe_lapse)
-    p_isothermal = p_base * jnp.exp(-_GMR * dh / t_base)
-    pressure = jnp.where(isothermal, p_isothermal, p_gradient)
+    # p = p_base (T_base / T)^(g0 M0 / (R* L)), or p_base exp(-g0 M0 dh / (R* T_base)) where
+    # isothermal: one exp of either exponent (on CPU a float power costs about twice an exp and a
+    # log, benchmarks/bench_elementwise.py)
+    exponent = jnp.where(
+        isothermal, -_GMR * dh / t_base, (_GMR / safe_lapse) * jnp.log(safe_ratio)
+    )
+    pressure = p_base * jnp.exp(exponent)
     density = pressure * AIR_MOLAR_MASS / (GAS_CONSTANT_US76 * temperature)
     speed_of_sound = jnp.sqrt(
         HEAT_CAPACITY_RATIO * GAS_CONSTANT_US76 * temperature / AIR_MOLAR_MASS
