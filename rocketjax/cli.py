@@ -757,8 +757,8 @@ def _add_solver_arguments(parser, rtol, solvers=SOLVERS, batch=False):
         default=coast,
         choices=["same", *solvers],
         help=f"integrator of the motor-off phases (default {coast}; same: --solver). bosh3, "
-        "third order, takes cheaper steps where the pitching's stability holds them, at "
-        "tolerances of 1e-5 and looser: benchmarks/RESULTS.md",
+        "third order, takes cheaper steps where the pitching's stability holds them, at the "
+        "batch tolerance 3e-5 and looser: benchmarks/RESULTS.md",
     )
     parser.add_argument(
         "--rtol",
