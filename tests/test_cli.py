@@ -298,11 +298,9 @@ def test_controller_option_reaches_the_solver_options(command):
     args = cli.build_parser().parse_args([command, "--rtol", "3e-4", "--controller", "0.4,0.3"])
     options = cli._solver_options(args)
     assert (options.rtol, options.atol, options.pcoeff, options.icoeff) == (3e-4, 3e-4, 0.4, 0.3)
-    default = cli._solver_options(cli.build_parser().parse_args([command]))
-    # the batched commands default to the batch's settings, the others to the integral controller
-    batched = command in ("dispersion", "sweep")
-    assert (default.pcoeff, default.icoeff) == ((0.4, 0.3) if batched else (0.0, 1.0))
-    assert default.coast_solver == ("bosh3" if batched else None)
+    if command not in ("dispersion", "sweep"):  # those default to the batch's settings (below)
+        default = cli._solver_options(cli.build_parser().parse_args([command]))
+        assert (default.pcoeff, default.icoeff, default.coast_solver) == (0.0, 1.0, None)
 
 
 def test_batched_commands_default_to_the_batch_solver_settings():

@@ -84,7 +84,7 @@ class BatchOptions(eqx.Module):
     # Tsit5 burns, Bosh3 coasts (their steps are held by stability, where Bosh3 is cheaper per
     # second of flight), a PI controller, rtol = atol = 3e-5: on the paper grid every release
     # point within 0.70 m and every ellipse area within 0.003 % of a Dopri8 1e-10 reference, in
-    # ~18 % less time than Tsit5 throughout. Looser tolerances are faster on the paper grid
+    # 17 % less time than Tsit5 throughout. Looser tolerances are faster on the paper grid
     # (1e-4: 1.40 m) but not on a small rocket (examples/single_stage.toml: 7.8 m of ~610 m at
     # 1e-4, 1.8 m at this default; benchmarks/RESULTS.md).
     solver: SolverOptions = SolverOptions(
